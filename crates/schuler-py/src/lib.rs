@@ -1,0 +1,24 @@
+//! `schuler._core`: thin PyO3 bindings of the schuler core. Each file wraps one area of the core
+//! and registers its functions here; no navigation math lives in this crate.
+
+use pyo3::prelude::*;
+
+mod allan;
+mod attitude;
+mod convert;
+mod earth;
+mod geoid;
+mod gravity;
+mod selftest;
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    selftest::register(m)?;
+    attitude::register(m)?;
+    earth::register(m)?;
+    gravity::register(m)?;
+    geoid::register(m)?;
+    allan::register(m)?;
+    Ok(())
+}

@@ -1,0 +1,1 @@
+//! Allan-variance noise analysis (to be written).
