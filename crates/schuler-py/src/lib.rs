@@ -9,6 +9,7 @@ mod convert;
 mod earth;
 mod geoid;
 mod gravity;
+mod imu;
 mod selftest;
 
 #[pymodule]
@@ -20,5 +21,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     gravity::register(m)?;
     geoid::register(m)?;
     allan::register(m)?;
+    imu::register(m)?;
     Ok(())
 }

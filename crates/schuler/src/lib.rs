@@ -9,5 +9,6 @@ pub mod allan;
 pub mod attitude;
 pub mod earth;
 pub mod error;
+pub mod imu;
 
 pub use error::{Error, Result};

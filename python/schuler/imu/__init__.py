@@ -1,0 +1,1 @@
+"""Inertial sensor error models, presets and IMU simulation (to be written)."""
