@@ -1,0 +1,2 @@
+"""Text and HTML reports. Reports format what the library computes; they compute no navigation
+math themselves."""
