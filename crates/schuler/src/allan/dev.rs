@@ -1,0 +1,433 @@
+//! Overlapping Allan, modified Allan and overlapping Hadamard deviations, computed from the
+//! phase (integrated rate) in O(N) per averaging factor.
+//!
+//! Definitions (NIST SP1065 eqs. 11, 14, 18), with `N` phase points `x_i`, `τ = m·dt`:
+//!
+//! ```text
+//! AVAR(τ)  = Σ_{i=0}^{N-2m-1} (x_{i+2m} − 2x_{i+m} + x_i)²                      / (2 τ² (N−2m))
+//! MVAR(τ)  = Σ_{j=0}^{N-3m}   (Σ_{i=j}^{j+m-1} x_{i+2m} − 2x_{i+m} + x_i)²      / (2 m² τ² (N−3m+1))
+//! HVAR(τ)  = Σ_{i=0}^{N-3m-1} (x_{i+3m} − 3x_{i+2m} + 3x_{i+m} − x_i)²          / (6 τ² (N−3m))
+//! ```
+//!
+//! For rate samples `y_k` (rad/s, m/s², …) the phase is `x_0 = 0`, `x_{k+1} = x_k + y_k·dt`, so
+//! `(x_{i+m} − x_i)/τ` is the mean rate over `[i·dt, i·dt + τ)` and the deviations come out in
+//! the units of `y`.
+
+use crate::error::{Error, Result};
+
+/// Which two-sample deviation to compute (all overlapping estimators).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Deviation {
+    /// Overlapping Allan deviation (second difference of the phase).
+    Allan,
+    /// Modified Allan deviation (second difference of phase averaged over `m` starts).
+    Modified,
+    /// Overlapping Hadamard deviation (third difference of the phase; insensitive to a rate ramp).
+    Hadamard,
+}
+
+impl Deviation {
+    /// Parses `"adev"`, `"mdev"` or `"hdev"` (the names used by the bindings).
+    pub fn from_name(arg: &'static str, name: &str) -> Result<Self> {
+        match name {
+            "adev" => Ok(Self::Allan),
+            "mdev" => Ok(Self::Modified),
+            "hdev" => Ok(Self::Hadamard),
+            other => Err(Error::OutOfRange {
+                arg,
+                message: format!("expected \"adev\", \"mdev\" or \"hdev\", got {other:?}"),
+            }),
+        }
+    }
+
+    /// Order of the phase difference: 2 for Allan and modified Allan, 3 for Hadamard.
+    pub fn order(self) -> usize {
+        match self {
+            Self::Allan | Self::Modified => 2,
+            Self::Hadamard => 3,
+        }
+    }
+
+    /// Largest averaging factor usable with `n_phase` phase points (at least one term).
+    pub fn max_m(self, n_phase: usize) -> usize {
+        match self {
+            Self::Allan => n_phase.saturating_sub(1) / 2,
+            Self::Modified | Self::Hadamard => n_phase.saturating_sub(1) / 3,
+        }
+    }
+
+    /// Number of squared terms averaged at factor `m` (`N−2m`, `N−3m+1`, `N−3m`); 0 if invalid.
+    pub fn terms(self, n_phase: usize, m: usize) -> usize {
+        match self {
+            Self::Allan => n_phase.saturating_sub(2 * m),
+            Self::Modified => (n_phase + 1).saturating_sub(3 * m),
+            Self::Hadamard => n_phase.saturating_sub(3 * m),
+        }
+    }
+}
+
+/// Refuses `dt` that is not finite and positive.
+pub(crate) fn check_dt(dt: f64) -> Result<()> {
+    if dt.is_finite() && dt > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::OutOfRange {
+            arg: "dt",
+            message: format!("sampling interval must be finite and > 0 s, got {dt}"),
+        })
+    }
+}
+
+/// Refuses averaging factors outside `1..=max_m` for `n_phase` phase points.
+fn check_m(kind: Deviation, n_phase: usize, m: &[usize]) -> Result<()> {
+    let max = kind.max_m(n_phase);
+    if max == 0 {
+        let need = 2 * kind.order() - 1;
+        return Err(Error::Shape {
+            arg: "samples",
+            expected: format!("at least {need} phase points ({} rate samples)", need - 1),
+            got: format!("{n_phase} phase points"),
+        });
+    }
+    match m.iter().find(|&&v| v == 0 || v > max) {
+        None => Ok(()),
+        Some(bad) => Err(Error::OutOfRange {
+            arg: "taus",
+            message: format!("averaging factor m = tau/dt must lie in 1..={max} for {n_phase} phase points, got {bad}"),
+        }),
+    }
+}
+
+/// Lanes of independent accumulators: lets the compiler vectorise the sums of squares.
+const LANES: usize = 8;
+/// Block length over which the lanes are summed before a compensated add into the total.
+const BLOCK: usize = 1 << 12;
+
+/// Neumaier-compensated `total += v`.
+#[inline]
+fn neumaier(total: &mut f64, comp: &mut f64, v: f64) {
+    let t = *total + v;
+    if total.abs() >= v.abs() {
+        *comp += (*total - t) + v;
+    } else {
+        *comp += (v - t) + *total;
+    }
+    *total = t;
+}
+
+/// Σ (c_i − 2 b_i + a_i)² over equal-length slices.
+fn block_sum_d2(a: &[f64], b: &[f64], c: &[f64]) -> f64 {
+    let mut acc = [0.0f64; LANES];
+    let (a8, b8, c8) = (a.chunks_exact(LANES), b.chunks_exact(LANES), c.chunks_exact(LANES));
+    let (ar, br, cr) = (a8.remainder(), b8.remainder(), c8.remainder());
+    for ((a, b), c) in a8.zip(b8).zip(c8) {
+        for j in 0..LANES {
+            let d = c[j] - 2.0 * b[j] + a[j];
+            acc[j] += d * d;
+        }
+    }
+    for ((a, b), c) in ar.iter().zip(br).zip(cr) {
+        let d = c - 2.0 * b + a;
+        acc[0] += d * d;
+    }
+    acc.iter().sum()
+}
+
+/// Σ (d_i − 3 c_i + 3 b_i − a_i)² over equal-length slices.
+fn block_sum_d3(a: &[f64], b: &[f64], c: &[f64], d: &[f64]) -> f64 {
+    let mut acc = [0.0f64; LANES];
+    let (a8, b8, c8, d8) = (a.chunks_exact(LANES), b.chunks_exact(LANES), c.chunks_exact(LANES), d.chunks_exact(LANES));
+    let (ar, br, cr, dr) = (a8.remainder(), b8.remainder(), c8.remainder(), d8.remainder());
+    for (((a, b), c), d) in a8.zip(b8).zip(c8).zip(d8) {
+        for j in 0..LANES {
+            let e = d[j] - 3.0 * c[j] + 3.0 * b[j] - a[j];
+            acc[j] += e * e;
+        }
+    }
+    for (((a, b), c), d) in ar.iter().zip(br).zip(cr).zip(dr) {
+        let e = d - 3.0 * c + 3.0 * b - a;
+        acc[0] += e * e;
+    }
+    acc.iter().sum()
+}
+
+/// Σ_i (x_{i+2m} − 2x_{i+m} + x_i)² (order 2) or Σ_i (x_{i+3m} − 3x_{i+2m} + 3x_{i+m} − x_i)²
+/// (order 3) over every valid start i, for every factor in `m` at once.
+///
+/// The loops run tile of starts outer, factor inner: the tile `x[s..s+BLOCK]` is read from
+/// memory once and reused from cache by every factor, and for small factors the shifted tiles
+/// overlap it too, so a grid of ~100 factors costs far fewer than 100 passes over memory.
+fn sum_sq_tiled(x: &[f64], m: &[usize], order: usize) -> Vec<f64> {
+    let kernel = select_kernel();
+    let mut total = vec![0.0; m.len()];
+    let mut comp = vec![0.0; m.len()];
+    let mut s = 0;
+    while s < x.len() {
+        let mut any = false;
+        for (t, &mt) in m.iter().enumerate() {
+            let len = x.len() - order * mt;
+            if s >= len {
+                continue;
+            }
+            any = true;
+            let e = (s + BLOCK).min(len);
+            let v = kernel(x, s, e, mt, order);
+            neumaier(&mut total[t], &mut comp[t], v);
+        }
+        if !any {
+            break;
+        }
+        s += BLOCK;
+    }
+    total.iter().zip(&comp).map(|(t, c)| t + c).collect()
+}
+
+/// Block sum for starts `s..e` at factor `m` of the given difference order.
+type Kernel = fn(&[f64], usize, usize, usize, usize) -> f64;
+
+#[inline(always)]
+fn kernel_generic(x: &[f64], s: usize, e: usize, m: usize, order: usize) -> f64 {
+    if order == 2 {
+        block_sum_d2(&x[s..e], &x[s + m..e + m], &x[s + 2 * m..e + 2 * m])
+    } else {
+        block_sum_d3(&x[s..e], &x[s + m..e + m], &x[s + 2 * m..e + 2 * m], &x[s + 3 * m..e + 3 * m])
+    }
+}
+
+fn kernel_baseline(x: &[f64], s: usize, e: usize, m: usize, order: usize) -> f64 {
+    kernel_generic(x, s, e, m, order)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn kernel_avx2_inner(x: &[f64], s: usize, e: usize, m: usize, order: usize) -> f64 {
+    kernel_generic(x, s, e, m, order)
+}
+
+#[cfg(target_arch = "x86_64")]
+fn kernel_avx2(x: &[f64], s: usize, e: usize, m: usize, order: usize) -> f64 {
+    // SAFETY: only selected by `select_kernel` after the CPU reported AVX2 and FMA.
+    unsafe { kernel_avx2_inner(x, s, e, m, order) }
+}
+
+/// The widest kernel this CPU runs (same arithmetic, wider vectors: results agree to rounding).
+fn select_kernel() -> Kernel {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            return kernel_avx2;
+        }
+    }
+    kernel_baseline
+}
+
+/// Σ_j (Σ_{i=j}^{j+m−1} d_i)² with `d_i = x_{i+2m} − 2x_{i+m} + x_i`, j in 0..=N−3m.
+///
+/// The inner window sum slides by one add and one subtract per step; it is recomputed from
+/// scratch every `max(m, 2^16)` steps so rounding cannot random-walk over 1e8 samples, at an
+/// extra cost of at most one pass.
+fn sum_sq_modified(x: &[f64], m: usize) -> f64 {
+    let count = x.len() + 1 - 3 * m;
+    let d = |i: usize| x[i + 2 * m] - 2.0 * x[i + m] + x[i];
+    let period = m.max(1 << 16);
+    let (mut total, mut comp) = (0.0, 0.0);
+    let mut block = 0.0;
+    let mut inner = 0.0;
+    for j in 0..count {
+        if j % period == 0 {
+            inner = (j..j + m).map(d).sum();
+        } else {
+            inner += d(j + m - 1) - d(j - 1);
+        }
+        block += inner * inner;
+        if j % BLOCK == BLOCK - 1 {
+            neumaier(&mut total, &mut comp, block);
+            block = 0.0;
+        }
+    }
+    neumaier(&mut total, &mut comp, block);
+    total + comp
+}
+
+/// Deviations at averaging factors `m` from `x.len()` phase points sampled every `dt` seconds.
+///
+/// `x` is phase (the time integral of the rate: rad for a gyro, m/s for an accelerometer, s for
+/// a clock); the result is in phase units per second (rad/s, m/s², fractional frequency), one
+/// value per entry of `m`. Errors: `dt` not > 0, too few points, `m` outside `1..=max_m`, NaN.
+pub fn deviation_from_phase(kind: Deviation, x: &[f64], dt: f64, m: &[usize]) -> Result<Vec<f64>> {
+    check_dt(dt)?;
+    crate::error::check_finite("phase", x)?;
+    check_m(kind, x.len(), m)?;
+    Ok(devs_unchecked(kind, x, dt, m))
+}
+
+/// Deviation values from checked inputs.
+fn devs_unchecked(kind: Deviation, x: &[f64], dt: f64, m: &[usize]) -> Vec<f64> {
+    let sums = match kind {
+        Deviation::Allan => sum_sq_tiled(x, m, 2),
+        Deviation::Hadamard => sum_sq_tiled(x, m, 3),
+        Deviation::Modified => m.iter().map(|&mt| sum_sq_modified(x, mt)).collect(),
+    };
+    m.iter()
+        .zip(sums)
+        .map(|(&mt, sum)| {
+            let tau = mt as f64 * dt;
+            let terms = kind.terms(x.len(), mt) as f64;
+            let var = match kind {
+                Deviation::Allan => sum / (2.0 * tau * tau * terms),
+                Deviation::Modified => sum / (2.0 * (mt * mt) as f64 * tau * tau * terms),
+                Deviation::Hadamard => sum / (6.0 * tau * tau * terms),
+            };
+            var.sqrt()
+        })
+        .collect()
+}
+
+/// Mean of `n` values read through `get`, pairwise in blocks then compensated across blocks.
+fn mean_strided(n: usize, get: impl Fn(usize) -> f64) -> f64 {
+    let (mut total, mut comp) = (0.0, 0.0);
+    let mut s = 0;
+    while s < n {
+        let e = (s + BLOCK).min(n);
+        let mut acc = [0.0f64; LANES];
+        let mut i = s;
+        while i + LANES <= e {
+            for (j, a) in acc.iter_mut().enumerate() {
+                *a += get(i + j);
+            }
+            i += LANES;
+        }
+        for i in i..e {
+            acc[0] += get(i);
+        }
+        neumaier(&mut total, &mut comp, acc.iter().sum());
+        s = e;
+    }
+    (total + comp) / n as f64
+}
+
+/// Writes the phase of `n` rate samples read through `get` into `out` (length `n + 1`).
+///
+/// `out_0 = 0`, `out_{k+1} = out_k + (y_k − ȳ)·dt`. Subtracting the mean rate ȳ first only adds
+/// a straight line to the phase, which every deviation here cancels exactly, and it keeps the
+/// phase small so its rounding (≤ ½ ulp of |x|) stays far below the second differences even for
+/// a large bias over 1e8 samples. The running sum is kept per block of 4096 plus a compensated
+/// block base, so the error does not accumulate along the record.
+fn phase_into(n: usize, get: impl Fn(usize) -> f64, dt: f64, out: &mut [f64]) {
+    let mean = mean_strided(n, &get);
+    out[0] = 0.0;
+    let (mut base, mut comp) = (0.0, 0.0);
+    for (b, chunk) in out[1..=n].chunks_mut(BLOCK).enumerate() {
+        let start = base + comp;
+        let mut local = 0.0;
+        for (j, o) in chunk.iter_mut().enumerate() {
+            local += (get(b * BLOCK + j) - mean) * dt;
+            *o = start + local;
+        }
+        neumaier(&mut base, &mut comp, local);
+    }
+}
+
+/// Phase `x` (length `n + 1`) of `n` rate samples `y` taken every `dt` seconds, with the mean
+/// rate removed (see the module docs): `x_0 = 0`, `x_{k+1} = x_k + (y_k − ȳ)·dt`.
+pub fn phase_from_rate(rate: &[f64], dt: f64) -> Result<Vec<f64>> {
+    check_dt(dt)?;
+    crate::error::check_finite("rate", rate)?;
+    let mut x = vec![0.0; rate.len() + 1];
+    phase_into(rate.len(), |i| rate[i], dt, &mut x);
+    Ok(x)
+}
+
+/// Deviations of `k`-axis rate samples, row-major `(n, k)` in `rate`, at factors `m`.
+///
+/// Returns a row-major `(m.len(), k)` buffer in the units of the rate. One phase buffer of
+/// `n + 1` values is reused for all axes.
+pub fn deviation_from_rate(kind: Deviation, rate: &[f64], k: usize, dt: f64, m: &[usize]) -> Result<Vec<f64>> {
+    check_dt(dt)?;
+    if k == 0 {
+        return Err(Error::Shape { arg: "rate", expected: "at least one column".into(), got: "0 columns".into() });
+    }
+    let n = crate::error::check_rows("rate", rate, k)?;
+    crate::error::check_finite("rate", rate)?;
+    check_m(kind, n + 1, m)?;
+    let mut x = vec![0.0; n + 1];
+    let mut out = vec![0.0; m.len() * k];
+    for axis in 0..k {
+        if k == 1 {
+            phase_into(n, |i| rate[i], dt, &mut x);
+        } else {
+            phase_into(n, |i| rate[i * k + axis], dt, &mut x);
+        }
+        for (t, v) in devs_unchecked(kind, &x, dt, m).into_iter().enumerate() {
+            out[t * k + axis] = v;
+        }
+    }
+    Ok(out)
+}
+
+/// Deviations of `k`-axis phase data, row-major `(n, k)`, at factors `m`; `(m.len(), k)` out.
+pub fn deviation_from_phase_rows(kind: Deviation, phase: &[f64], k: usize, dt: f64, m: &[usize]) -> Result<Vec<f64>> {
+    check_dt(dt)?;
+    if k == 0 {
+        return Err(Error::Shape { arg: "phase", expected: "at least one column".into(), got: "0 columns".into() });
+    }
+    let n = crate::error::check_rows("phase", phase, k)?;
+    crate::error::check_finite("phase", phase)?;
+    check_m(kind, n, m)?;
+    let mut out = vec![0.0; m.len() * k];
+    if k == 1 {
+        return Ok(devs_unchecked(kind, phase, dt, m));
+    }
+    let mut x = vec![0.0; n];
+    for axis in 0..k {
+        for (i, v) in x.iter_mut().enumerate() {
+            *v = phase[i * k + axis];
+        }
+        for (t, v) in devs_unchecked(kind, &x, dt, m).into_iter().enumerate() {
+            out[t * k + axis] = v;
+        }
+    }
+    Ok(out)
+}
+
+/// Spacing of a default averaging-factor grid.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Grid {
+    /// m = 1, 2, 4, 8, …
+    Octave,
+    /// m = round(10^(i/p)), duplicates removed: about `p` values per decade.
+    PerDecade(usize),
+}
+
+/// Averaging factors from 1 to `kind.max_m(n_phase)` on the given grid, increasing.
+pub fn m_grid(kind: Deviation, n_phase: usize, grid: Grid) -> Result<Vec<usize>> {
+    let max = kind.max_m(n_phase);
+    check_m(kind, n_phase, &[1])?;
+    let mut out: Vec<usize> = Vec::new();
+    match grid {
+        Grid::Octave => {
+            let mut m = 1usize;
+            while m <= max {
+                out.push(m);
+                m *= 2;
+            }
+        }
+        Grid::PerDecade(p) => {
+            if p == 0 {
+                return Err(Error::OutOfRange { arg: "per_decade", message: "must be at least 1".into() });
+            }
+            let mut i = 0u32;
+            loop {
+                let m = 10f64.powf(i as f64 / p as f64).round() as usize;
+                if m > max {
+                    break;
+                }
+                if out.last() != Some(&m) {
+                    out.push(m);
+                }
+                i += 1;
+            }
+        }
+    }
+    Ok(out)
+}

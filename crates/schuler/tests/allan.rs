@@ -1,0 +1,294 @@
+//! Allan-deviation kernels against a naive O(N·m) reference written here from the NIST SP1065
+//! definitions (averages of the rate over windows, not the phase), published NBS14 values,
+//! closed forms, and the accuracy of the phase integration with a large bias.
+
+use schuler::allan::{
+    deviation_from_phase, deviation_from_phase_rows, deviation_from_rate, edf_greenhall, edf_simple, fit_noise_model, m_grid,
+    phase_from_rate, slope_method, Deviation, Grid, NoiseCoefficients,
+};
+use schuler::Error;
+
+/// Mean of y[s..s+m].
+fn window_mean(y: &[f64], s: usize, m: usize) -> f64 {
+    y[s..s + m].iter().sum::<f64>() / m as f64
+}
+
+/// Naive overlapping AVAR from rate samples: ½⟨(ȳ_{i+m} − ȳ_i)²⟩ over all starts i.
+fn naive_adev(y: &[f64], m: usize) -> f64 {
+    let starts = y.len() + 1 - 2 * m;
+    let s: f64 = (0..starts).map(|i| (window_mean(y, i + m, m) - window_mean(y, i, m)).powi(2)).sum();
+    (s / (2.0 * starts as f64)).sqrt()
+}
+
+/// Naive overlapping Hadamard: (1/6)⟨(ȳ_{i+2m} − 2ȳ_{i+m} + ȳ_i)²⟩.
+fn naive_hdev(y: &[f64], m: usize) -> f64 {
+    let starts = y.len() + 1 - 3 * m;
+    let s: f64 = (0..starts)
+        .map(|i| (window_mean(y, i + 2 * m, m) - 2.0 * window_mean(y, i + m, m) + window_mean(y, i, m)).powi(2))
+        .sum();
+    (s / (6.0 * starts as f64)).sqrt()
+}
+
+/// Naive modified AVAR: ½⟨(mean over j..j+m of (ȳ_{i+m} − ȳ_i))²⟩.
+fn naive_mdev(y: &[f64], m: usize) -> f64 {
+    let n_phase = y.len() + 1;
+    let starts = n_phase + 1 - 3 * m;
+    let s: f64 = (0..starts)
+        .map(|j| {
+            let inner: f64 = (j..j + m).map(|i| window_mean(y, i + m, m) - window_mean(y, i, m)).sum::<f64>() / m as f64;
+            inner * inner
+        })
+        .sum();
+    (s / (2.0 * starts as f64)).sqrt()
+}
+
+/// Deterministic pseudo-random samples (Park–Miller, as NBS14) mapped to [−0.5, 0.5) plus a bias.
+fn lcg(n: usize, seed: u64, bias: f64) -> Vec<f64> {
+    let mut s = seed;
+    (0..n)
+        .map(|_| {
+            s = (16807 * s) % 2147483647;
+            s as f64 / 2147483647.0 - 0.5 + bias
+        })
+        .collect()
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    ((a - b) / b).abs()
+}
+
+#[test]
+fn kernels_match_naive_reference() {
+    let dt = 0.01;
+    let y = lcg(400, 12345, 3.0);
+    for kind in [Deviation::Allan, Deviation::Modified, Deviation::Hadamard] {
+        let max = kind.max_m(y.len() + 1);
+        let m: Vec<usize> = (1..=max).collect();
+        let got = deviation_from_rate(kind, &y, 1, dt, &m).unwrap();
+        for (&mi, g) in m.iter().zip(&got) {
+            let want = match kind {
+                Deviation::Allan => naive_adev(&y, mi),
+                Deviation::Modified => naive_mdev(&y, mi),
+                Deviation::Hadamard => naive_hdev(&y, mi),
+            };
+            assert!(rel(*g, want) < 1e-11, "{kind:?} m={mi}: {g} vs {want}");
+        }
+    }
+}
+
+#[test]
+fn multi_axis_equals_each_column_alone() {
+    let (n, k) = (300, 3);
+    let cols: Vec<Vec<f64>> = (0..k).map(|a| lcg(n, 1000 + a as u64, a as f64)).collect();
+    let rows: Vec<f64> = (0..n).flat_map(|i| cols.iter().map(move |c| c[i])).collect();
+    let m = [1, 2, 5, 33, 99];
+    for kind in [Deviation::Allan, Deviation::Modified, Deviation::Hadamard] {
+        let all = deviation_from_rate(kind, &rows, k, 0.5, &m).unwrap();
+        let x_rows: Vec<f64> = {
+            let xs: Vec<Vec<f64>> = cols.iter().map(|c| phase_from_rate(c, 0.5).unwrap()).collect();
+            (0..=n).flat_map(|i| xs.iter().map(move |x| x[i])).collect()
+        };
+        let from_phase = deviation_from_phase_rows(kind, &x_rows, k, 0.5, &m).unwrap();
+        for a in 0..k {
+            let one = deviation_from_rate(kind, &cols[a], 1, 0.5, &m).unwrap();
+            for t in 0..m.len() {
+                assert_eq!(all[t * k + a], one[t]);
+                assert!(rel(from_phase[t * k + a], one[t]) < 1e-12);
+            }
+        }
+    }
+}
+
+/// NBS14 1000-point frequency data, OADEV/MDEV/OHDEV at τ = 1, 10, 100 s (NIST SP1065 Table 31,
+/// pp. 107–108; also ../shared/vectors/allan/allan_reference_values.json).
+#[test]
+fn nbs14_1000_point_published_values() {
+    let mut n = 1234567890u64;
+    let y: Vec<f64> = (0..1000)
+        .map(|_| {
+            let v = n as f64 / 2147483647.0;
+            n = (16807 * n) % 2147483647;
+            v
+        })
+        .collect();
+    let m = [1, 10, 100];
+    let cases = [
+        (Deviation::Allan, [0.2922319, 0.09159953, 0.03241343]),
+        (Deviation::Modified, [0.2922319, 0.06172376, 0.02170921]),
+        (Deviation::Hadamard, [0.2943883, 0.09581083, 0.03237638]),
+    ];
+    for (kind, want) in cases {
+        let got = deviation_from_rate(kind, &y, 1, 1.0, &m).unwrap();
+        for i in 0..3 {
+            // published to 7 significant digits
+            assert!(rel(got[i], want[i]) < 2e-7, "{kind:?} m={}: {} vs {}", m[i], got[i], want[i]);
+        }
+    }
+}
+
+/// Alternating ±a around a bias b: ADEV(m odd) = √2·a/m, ADEV(m even) = 0, whatever b.
+/// With b = 1e6·a over 2e6 samples the phase would reach b·N·dt = 2e10·a without the mean
+/// removal; the result must still hold to 1e-9 relative.
+#[test]
+fn large_bias_long_record_stays_accurate() {
+    let (a, b, dt) = (1e-3, 1e3, 0.01);
+    let n = 2_000_000;
+    let y: Vec<f64> = (0..n).map(|i| b + if i % 2 == 0 { a } else { -a }).collect();
+    let m = [1, 3, 101, 10_001, 333_333];
+    let got = deviation_from_rate(Deviation::Allan, &y, 1, dt, &m).unwrap();
+    for (&mi, g) in m.iter().zip(&got) {
+        let want = 2f64.sqrt() * a / mi as f64;
+        assert!(rel(*g, want) < 1e-9, "m={mi}: {g} vs {want}");
+    }
+    let even = deviation_from_rate(Deviation::Allan, &y, 1, dt, &[2, 1000]).unwrap();
+    for g in even {
+        assert!(g < 1e-9 * a, "even m must cancel, got {g}");
+    }
+    // Hadamard of the same signal: windows alternate sign, (−a + 2a − a)... = ±4a/m for m odd
+    let h = deviation_from_rate(Deviation::Hadamard, &y, 1, dt, &[1, 7]).unwrap();
+    for (g, mi) in h.iter().zip([1.0, 7.0]) {
+        let want = 4.0 * a / mi / 6f64.sqrt();
+        assert!(rel(*g, want) < 1e-9, "hdev m={mi}: {g} vs {want}");
+    }
+}
+
+#[test]
+fn ramp_closed_form_and_hadamard_immunity() {
+    // y = R t: ADEV = R τ/√2 exactly; the Hadamard third difference of a quadratic phase is 0.
+    let (r, dt) = (2e-4, 0.1);
+    let y: Vec<f64> = (0..5000).map(|i| r * i as f64 * dt).collect();
+    let m = [1, 10, 100, 1000];
+    let got = deviation_from_rate(Deviation::Allan, &y, 1, dt, &m).unwrap();
+    for (&mi, g) in m.iter().zip(&got) {
+        let tau = mi as f64 * dt;
+        assert!(rel(*g, r * tau / 2f64.sqrt()) < 1e-9, "m={mi}");
+    }
+    let h = deviation_from_rate(Deviation::Hadamard, &y, 1, dt, &m).unwrap();
+    assert!(h.iter().all(|&v| v < 1e-9 * r), "{h:?}");
+}
+
+#[test]
+fn refuses_bad_input_naming_the_argument() {
+    let y = [1.0, 2.0, 3.0, 4.0];
+    let e = deviation_from_rate(Deviation::Allan, &y, 1, 0.0, &[1]).unwrap_err();
+    assert!(matches!(e, Error::OutOfRange { arg: "dt", .. }));
+    let e = deviation_from_rate(Deviation::Allan, &[1.0, f64::NAN, 2.0], 1, 1.0, &[1]).unwrap_err();
+    assert!(matches!(e, Error::NonFinite { arg: "rate", index: 1, .. }));
+    let e = deviation_from_rate(Deviation::Allan, &y, 1, 1.0, &[3]).unwrap_err();
+    assert!(matches!(e, Error::OutOfRange { arg: "taus", .. }), "{e}");
+    let e = deviation_from_rate(Deviation::Hadamard, &[1.0, 2.0], 1, 1.0, &[1]).unwrap_err();
+    assert!(matches!(e, Error::Shape { arg: "samples", .. }), "{e}");
+    let e = deviation_from_rate(Deviation::Allan, &y, 3, 1.0, &[1]).unwrap_err();
+    assert!(matches!(e, Error::Shape { arg: "rate", .. }));
+    let e = deviation_from_phase(Deviation::Allan, &[0.0, 1.0], 1.0, &[1]).unwrap_err();
+    assert!(matches!(e, Error::Shape { .. }));
+    assert!(edf_greenhall(Deviation::Allan, -3, 1, 100).is_err());
+    assert!(fit_noise_model(&[1.0, 2.0], &[1.0, -1.0], None, [true; 5]).is_err());
+}
+
+#[test]
+fn grids() {
+    assert_eq!(m_grid(Deviation::Allan, 1001, Grid::Octave).unwrap(), vec![1, 2, 4, 8, 16, 32, 64, 128, 256]);
+    let g = m_grid(Deviation::Allan, 2001, Grid::PerDecade(10)).unwrap();
+    assert_eq!(&g[..12], &[1, 2, 3, 4, 5, 6, 8, 10, 13, 16, 20, 25]);
+    assert_eq!(*g.last().unwrap(), 1000); // max m = (2001 − 1)/2
+    assert_eq!(m_grid(Deviation::Hadamard, 31, Grid::Octave).unwrap(), vec![1, 2, 4, 8]);
+}
+
+/// EDF: SP1065 Table 5 closed forms at hand-computed points; Greenhall's algorithm against an
+/// independent implementation (allantools 2024.6 `edf_greenhall`, whose intervals match the
+/// Stable32 1.60 PHASE.DAT output in ../shared/vectors/allan/).
+#[test]
+fn edf_closed_forms_and_greenhall() {
+    // white rate, N = 1001 phase points, m = 1: (3·1000/2 − 2·999/1001)·4/9
+    let want = (1500.0 - 2.0 * 999.0 / 1001.0) * 4.0 / 9.0;
+    assert!(rel(edf_simple(0, 1, 1001).unwrap(), want) < 1e-14);
+    // white phase: (N+1)(N−2m)/(2(N−m)), N = 101, m = 5
+    assert!(rel(edf_simple(2, 5, 101).unwrap(), 102.0 * 91.0 / (2.0 * 96.0)) < 1e-14);
+    // random-walk rate, N = 101, m = 10
+    let want = 99.0 / (10.0 * 98.0f64.powi(2)) * (100.0f64.powi(2) - 3000.0 + 400.0);
+    assert!(rel(edf_simple(-2, 10, 101).unwrap(), want) < 1e-14);
+    let cases = [
+        (Deviation::Allan, 2, 1, 514.0360545969612),
+        (Deviation::Allan, 2, 3, 512.5089873745362),
+        (Deviation::Allan, 2, 50, 476.98442957401664),
+        (Deviation::Allan, 1, 1, 635.4659059507518),
+        (Deviation::Allan, 1, 3, 443.2691366186427),
+        (Deviation::Allan, 1, 50, 90.7905772729134),
+        (Deviation::Allan, 1, 300, 19.314998037067376),
+        (Deviation::Allan, 0, 1, 782.0302990727438),
+        (Deviation::Allan, 0, 3, 389.57900296527345),
+        (Deviation::Allan, 0, 50, 27.801404109589043),
+        (Deviation::Allan, 0, 300, 3.1567167899731023),
+        (Deviation::Allan, -1, 1, 895.2473612695801),
+        (Deviation::Allan, -1, 3, 371.1121696280541),
+        (Deviation::Allan, -1, 50, 21.679765843862082),
+        (Deviation::Allan, -1, 300, 2.2459540858450913),
+        (Deviation::Allan, -2, 1, 762.2904904738508),
+        (Deviation::Allan, -2, 3, 300.09325320975836),
+        (Deviation::Allan, -2, 50, 17.022832333276366),
+        (Deviation::Allan, -2, 300, 1.6636560264793603),
+        (Deviation::Modified, 2, 1, 514.0360545969611),
+        (Deviation::Modified, 2, 3, 365.45147939959236),
+        (Deviation::Modified, 2, 50, 22.767506534239416),
+        (Deviation::Modified, 2, 300, 1.479786486540479),
+        (Deviation::Modified, 1, 1, 635.4659059507518),
+        (Deviation::Modified, 1, 3, 328.2032554776527),
+        (Deviation::Modified, 1, 50, 17.734302089797275),
+        (Deviation::Modified, 1, 300, 1.175208744188808),
+        (Deviation::Modified, 0, 1, 782.0302990727438),
+        (Deviation::Modified, 0, 3, 320.504421801693),
+        (Deviation::Modified, 0, 50, 17.08479746188951),
+        (Deviation::Modified, 0, 300, 1.1067859515528022),
+        (Deviation::Modified, -1, 1, 895.2473612695801),
+        (Deviation::Modified, -1, 3, 316.46140086556863),
+        (Deviation::Modified, -1, 50, 16.760733136611112),
+        (Deviation::Modified, -1, 300, 1.0687377736517787),
+        (Deviation::Modified, -2, 1, 762.2904904738508),
+        (Deviation::Modified, -2, 3, 254.4833395032772),
+        (Deviation::Modified, -2, 50, 13.410952248109563),
+        (Deviation::Modified, -2, 300, 1.0347547600715254),
+        (Deviation::Hadamard, 2, 1, 432.31591923190456),
+        (Deviation::Hadamard, 2, 3, 430.2822012925116),
+        (Deviation::Hadamard, 2, 50, 383.0109847102564),
+        (Deviation::Hadamard, 1, 1, 508.61291512756253),
+        (Deviation::Hadamard, 1, 3, 370.6793098696656),
+        (Deviation::Hadamard, 1, 50, 74.2408553504608),
+        (Deviation::Hadamard, 1, 300, 7.431012582563186),
+        (Deviation::Hadamard, 0, 1, 608.5486691870012),
+        (Deviation::Hadamard, 0, 3, 326.07599359879123),
+        (Deviation::Hadamard, 0, 50, 22.741831821353802),
+        (Deviation::Hadamard, 0, 300, 1.4739862814595492),
+        (Deviation::Hadamard, -2, 1, 798.2768190078887),
+        (Deviation::Hadamard, -2, 3, 314.3207479787274),
+        (Deviation::Hadamard, -2, 50, 17.065461104964694),
+        (Deviation::Hadamard, -2, 300, 1.1047571556965818),
+        (Deviation::Hadamard, -3, 1, 824.7529586868739),
+        (Deviation::Hadamard, -3, 3, 309.8382577664364),
+        (Deviation::Hadamard, -3, 50, 16.677954938263788),
+        (Deviation::Hadamard, -3, 300, 1.0674059880745874),
+        (Deviation::Hadamard, -4, 1, 669.5903105894123),
+        (Deviation::Hadamard, -4, 3, 250.22395265867914),
+        (Deviation::Hadamard, -4, 300, 1.0340815578497065),
+    ];
+    for (kind, alpha, m, want) in cases {
+        let got = edf_greenhall(kind, alpha, m, 1001).unwrap();
+        assert!(rel(got, want) < 1e-9, "{kind:?} m={m}: {got} vs {want}");
+    }
+}
+
+#[test]
+fn fit_recovers_exact_model_curve() {
+    let truth = NoiseCoefficients { quantization: 1e-6, random_walk: 3e-5, bias_instability: 5e-6, rate_random_walk: 2e-7, rate_ramp: 1e-9 };
+    let taus: Vec<f64> = (0..60).map(|i| 0.01 * 10f64.powf(i as f64 / 10.0)).collect();
+    let curve: Vec<f64> = truth.asymptotes(&taus).chunks(6).map(|r| r[5]).collect();
+    let fit = fit_noise_model(&taus, &curve, None, [true; 5]).unwrap();
+    for (g, w) in fit.to_array().iter().zip(truth.to_array()) {
+        assert!(rel(*g, w) < 1e-6, "{g} vs {w}");
+    }
+    // slope method on a pure white-rate curve reads N exactly and finds no other term
+    let pure: Vec<f64> = taus.iter().map(|t| 3e-5 / t.sqrt()).collect();
+    let s = slope_method(&taus, &pure).unwrap();
+    assert!(rel(s.random_walk, 3e-5) < 1e-12);
+    assert!(s.rate_random_walk.is_nan() && s.bias_instability.is_nan());
+}
