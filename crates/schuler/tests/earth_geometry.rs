@@ -184,6 +184,23 @@ fn inverse_near_the_centre_returns_a_valid_foot_point() {
 }
 
 #[test]
+fn regression_subnormal_q_near_the_equatorial_plane() {
+    // z ≈ 1e-150 m made q = (1 − e²)(z/a)² subnormal and the closed form lost every digit
+    // (round trip off by 4.95 m at (0, 1, 1e-150); GeographicLib 2.1.2 CartConvert too).
+    let vals = [0.0, 1e-300, 1e-200, 1e-160, 1e-155, 1e-152, 1e-150, 1e-140, 1e-100, 1e-50, 1e-5, 1.0, 1e3, 4e4, 4.3e4, 1e5];
+    for &r in &vals {
+        for &z in &vals {
+            for sz in [1.0, -1.0] {
+                let p = [r, 0.0, sz * z];
+                let g = E.ecef_to_lla(p).unwrap();
+                let q = E.lla_to_ecef(g).unwrap();
+                assert!(dist(p, q) < 1e-6, "{p:?} -> {g:?} -> {q:?}");
+            }
+        }
+    }
+}
+
+#[test]
 fn longitude_range_is_minus_pi_exclusive_to_pi_inclusive() {
     for y in [0.0, -0.0] {
         let g = E.ecef_to_lla([-7e6, y, 1.0]).unwrap();
@@ -447,6 +464,16 @@ proptest! {
         prop_assert!(g.lat.abs() <= FRAC_PI_2);
         let q = E.lla_to_ecef(g).unwrap();
         prop_assert!(dist(p, q) < 1e-6, "{:?} -> {:?}", p, q);
+    }
+
+    #[test]
+    fn prop_ecef_round_trip_tiny_and_huge_coordinates(lr in -320.0..7.6_f64, lz in -320.0..7.6_f64, sr in any::<bool>(), sz in any::<bool>()) {
+        let r = if sr { 10f64.powf(lr) } else { -10f64.powf(lr) };
+        let z = if sz { 10f64.powf(lz) } else { -10f64.powf(lz) };
+        let p = [r, 0.5 * r, z];
+        let g = E.ecef_to_lla(p).unwrap();
+        let q = E.lla_to_ecef(g).unwrap();
+        prop_assert!(dist(p, q) < 1e-6, "{:?} -> {:?} -> {:?}", p, g, q);
     }
 
     #[test]

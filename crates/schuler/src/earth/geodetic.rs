@@ -82,6 +82,11 @@ impl Ellipsoid {
             // So far away that the earth is a point; avoids overflow below.
             return (z, r, dist);
         }
+        // A |z| this small (< 1e-100 a) is the equatorial plane to far below rounding; zeroing
+        // it keeps q = e²ᵐ(z/a)² out of the subnormal range, where the general formulas lose
+        // every digit (z ≈ 1e-150 m gave metres of error; GeographicLib 2.1.2 has the same flaw).
+        let z_sign = z;
+        let z = if z.abs() < 1e-100 * a { 0.0 } else { z };
         let p = (r / a).powi(2);
         let q = e2m * (z / a).powi(2);
         let rr = (p + q - e4) / 6.0;
@@ -91,7 +96,7 @@ impl Ellipsoid {
             let zz = ((e4 - p) / e2m).sqrt();
             let xx = p.sqrt();
             let h = zz.hypot(xx);
-            let sphi = if z < 0.0 { -zz / h } else { zz / h };
+            let sphi = if z_sign < 0.0 { -zz / h } else { zz / h };
             return (sphi, xx / h, -a * e2m * h / e2);
         }
         // S = r³·s and T = r·t avoid the division by r when r = 0.
