@@ -1,7 +1,7 @@
 //! Bindings of the core's geoid grid: a `GeoidGrid` class holding the grid once, so that each
 //! evaluation passes only the query points (no copy of the ~2 M-node grid per call).
 
-use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use schuler::earth::geoid::{GeoidGrid as CoreGrid, GridLayout, Interpolation};
 
@@ -23,13 +23,26 @@ impl PyGeoidGrid {
     /// `dlat` = pi/(rows-1), `dlon` = 2 pi/cols (rad).
     #[new]
     #[pyo3(signature = (values, *, lat0, lon0, dlat, dlon))]
-    fn new(values: PyReadonlyArray2<'_, f64>, lat0: f64, lon0: f64, dlat: f64, dlon: f64) -> PyResult<Self> {
+    fn new(
+        values: PyReadonlyArray2<'_, f64>,
+        lat0: f64,
+        lon0: f64,
+        dlat: f64,
+        dlon: f64,
+    ) -> PyResult<Self> {
         let shape = values.shape();
         let (rows, cols) = (shape[0], shape[1]);
         // Read in logical (row-major) order whatever the memory layout: `as_slice` would accept a
         // Fortran-ordered array and hand over its columns as rows.
         let nodes: Vec<f32> = values.as_array().iter().map(|&v| v as f32).collect();
-        let layout = GridLayout { rows, cols, lat0, lon0, dlat, dlon };
+        let layout = GridLayout {
+            rows,
+            cols,
+            lat0,
+            lon0,
+            dlat,
+            dlon,
+        };
         let grid = CoreGrid::new(layout, nodes).map_err(to_py_err)?;
         Ok(Self { grid })
     }
@@ -70,7 +83,9 @@ impl PyGeoidGrid {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let m = method_of(method)?;
         let (la, lo) = (slice1("lat", &lat)?, slice1("lon", &lon)?);
-        let out = py.detach(|| self.grid.heights(la, lo, m)).map_err(to_py_err)?;
+        let out = py
+            .detach(|| self.grid.heights(la, lo, m))
+            .map_err(to_py_err)?;
         Ok(vec_to_py(py, out))
     }
 
@@ -87,8 +102,11 @@ impl PyGeoidGrid {
         let m = method_of(method)?;
         let (la, lo, x) = (slice1("lat", &lat)?, slice1("lon", &lon)?, slice1("h", &h)?);
         let mut out = vec![0.0; la.len()];
-        py.detach(|| self.grid.ellipsoidal_to_orthometric_into(la, lo, x, m, &mut out))
-            .map_err(to_py_err)?;
+        py.detach(|| {
+            self.grid
+                .ellipsoidal_to_orthometric_into(la, lo, x, m, &mut out)
+        })
+        .map_err(to_py_err)?;
         Ok(vec_to_py(py, out))
     }
 
@@ -103,10 +121,17 @@ impl PyGeoidGrid {
         method: &str,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let m = method_of(method)?;
-        let (la, lo, x) = (slice1("lat", &lat)?, slice1("lon", &lon)?, slice1("height_msl", &height_msl)?);
+        let (la, lo, x) = (
+            slice1("lat", &lat)?,
+            slice1("lon", &lon)?,
+            slice1("height_msl", &height_msl)?,
+        );
         let mut out = vec![0.0; la.len()];
-        py.detach(|| self.grid.orthometric_to_ellipsoidal_into(la, lo, x, m, &mut out))
-            .map_err(to_py_err)?;
+        py.detach(|| {
+            self.grid
+                .orthometric_to_ellipsoidal_into(la, lo, x, m, &mut out)
+        })
+        .map_err(to_py_err)?;
         Ok(vec_to_py(py, out))
     }
 }

@@ -79,7 +79,10 @@ pub struct GeoidGrid {
 const LAYOUT_RTOL: f64 = 1e-9;
 
 fn layout_error(message: String) -> Error {
-    Error::OutOfRange { arg: "layout", message }
+    Error::OutOfRange {
+        arg: "layout",
+        message,
+    }
 }
 
 impl GeoidGrid {
@@ -88,14 +91,23 @@ impl GeoidGrid {
     /// spacing that does not tile pole-to-pole and one full turn, a first row not at −π/2, a
     /// wrong number of values and non-finite values.
     pub fn new(layout: GridLayout, values: Vec<f32>) -> Result<Self> {
-        let GridLayout { rows, cols, lat0, lon0, dlat, dlon } = layout;
+        let GridLayout {
+            rows,
+            cols,
+            lat0,
+            lon0,
+            dlat,
+            dlon,
+        } = layout;
         if rows < 2 || cols < 4 || cols % 2 != 0 {
             return Err(layout_error(format!(
                 "need rows >= 2 and an even cols >= 4 (pole reflection reads the column half a turn away), got rows = {rows}, cols = {cols}"
             )));
         }
         if !(lat0.is_finite() && (lat0 + FRAC_PI_2).abs() <= LAYOUT_RTOL) {
-            return Err(layout_error(format!("lat0 must be -pi/2 rad (row 0 at the south pole), got {lat0}")));
+            return Err(layout_error(format!(
+                "lat0 must be -pi/2 rad (row 0 at the south pole), got {lat0}"
+            )));
         }
         if !lon0.is_finite() {
             return Err(layout_error(format!("lon0 must be finite, got {lon0}")));
@@ -121,10 +133,18 @@ impl GeoidGrid {
             });
         }
         if let Some(index) = values.iter().position(|v| !v.is_finite()) {
-            return Err(Error::NonFinite { arg: "values", index, value: f64::from(values[index]) });
+            return Err(Error::NonFinite {
+                arg: "values",
+                index,
+                value: f64::from(values[index]),
+            });
         }
         // Store the exact spacings so that node positions do not drift over thousands of rows.
-        let layout = GridLayout { dlat: dlat_expected, dlon: dlon_expected, ..layout };
+        let layout = GridLayout {
+            dlat: dlat_expected,
+            dlon: dlon_expected,
+            ..layout
+        };
         Ok(Self { layout, values })
     }
 
@@ -144,14 +164,24 @@ impl GeoidGrid {
     pub fn height(&self, lat: f64, lon: f64, method: Interpolation) -> Result<f64> {
         check_latitude("lat", lat)?;
         if !lon.is_finite() {
-            return Err(Error::NonFinite { arg: "lon", index: 0, value: lon });
+            return Err(Error::NonFinite {
+                arg: "lon",
+                index: 0,
+                value: lon,
+            });
         }
         Ok(self.eval(lat, lon, method))
     }
 
     /// Batched [`GeoidGrid::height`]: `out[k] = N(lat[k], lon[k])` (m). All three slices must have
     /// the same length; the first bad input is reported with its index. Allocates nothing.
-    pub fn heights_into(&self, lat: &[f64], lon: &[f64], method: Interpolation, out: &mut [f64]) -> Result<()> {
+    pub fn heights_into(
+        &self,
+        lat: &[f64],
+        lon: &[f64],
+        method: Interpolation,
+        out: &mut [f64],
+    ) -> Result<()> {
         check_same_len("lon", lat.len(), lon.len())?;
         check_same_len("out", lat.len(), out.len())?;
         check_inputs(lat, lon)?;
@@ -219,7 +249,8 @@ impl GeoidGrid {
         match method {
             Interpolation::Bilinear => {
                 let v = |dr: i64, dc: i64| self.node(row + dr, col + dc);
-                (1.0 - y) * ((1.0 - x) * v(0, 0) + x * v(0, 1)) + y * ((1.0 - x) * v(1, 0) + x * v(1, 1))
+                (1.0 - y) * ((1.0 - x) * v(0, 0) + x * v(0, 1))
+                    + y * ((1.0 - x) * v(1, 0) + x * v(1, 1))
             }
             Interpolation::Cubic => {
                 let wx = lagrange4(x);
@@ -287,7 +318,11 @@ fn check_same_len(arg: &'static str, n: usize, got: usize) -> Result<()> {
     if n == got {
         Ok(())
     } else {
-        Err(Error::Shape { arg, expected: format!("length {n} (one value per latitude)"), got: format!("length {got}") })
+        Err(Error::Shape {
+            arg,
+            expected: format!("length {n} (one value per latitude)"),
+            got: format!("length {got}"),
+        })
     }
 }
 
@@ -298,7 +333,10 @@ fn check_inputs(lat: &[f64], lon: &[f64]) -> Result<()> {
     if let Some(i) = lat.iter().position(|v| v.abs() > FRAC_PI_2) {
         return Err(Error::OutOfRange {
             arg: "lat",
-            message: format!("latitude must lie in [-pi/2, pi/2] rad, got {} at index {i}", lat[i]),
+            message: format!(
+                "latitude must lie in [-pi/2, pi/2] rad, got {} at index {i}",
+                lat[i]
+            ),
         });
     }
     Ok(())
@@ -318,14 +356,24 @@ mod tests {
                 values.push(f(-FRAC_PI_2 + r as f64 * dlat, lon0 + c as f64 * dlon) as f32);
             }
         }
-        let layout = GridLayout { rows, cols, lat0: -FRAC_PI_2, lon0, dlat, dlon };
+        let layout = GridLayout {
+            rows,
+            cols,
+            lat0: -FRAC_PI_2,
+            lon0,
+            dlat,
+            dlon,
+        };
         GeoidGrid::new(layout, values).unwrap()
     }
 
     /// Smooth on the sphere, poles included: degree-1 and degree-2 spherical harmonics (m).
     fn smooth(lat: f64, lon: f64) -> f64 {
         let (x, y, z) = (lat.cos() * lon.cos(), lat.cos() * lon.sin(), lat.sin());
-        30.0 * z + 20.0 * x - 10.0 * y + 15.0 * x * z + 8.0 * (x * x - y * y) + 5.0 * (3.0 * z * z - 1.0)
+        30.0 * z + 20.0 * x - 10.0 * y
+            + 15.0 * x * z
+            + 8.0 * (x * x - y * y)
+            + 5.0 * (3.0 * z * z - 1.0)
     }
 
     fn deg(d: f64) -> f64 {
@@ -339,13 +387,24 @@ mod tests {
         // Nodes every 2°; lon0 = -180° puts the seam far from the test longitudes.
         let p = |lat: f64, lon: f64| {
             let (u, v) = (lat, lon);
-            1.0 + 2.0 * u - 3.0 * v + u * v + 0.5 * u * u * u - 0.7 * v * v * v + 0.3 * u * u * v * v * v
+            1.0 + 2.0 * u - 3.0 * v + u * v + 0.5 * u * u * u - 0.7 * v * v * v
+                + 0.3 * u * u * v * v * v
         };
         let g = sampled(91, 180, -PI, p);
-        for &(la, lo) in &[(10.3, 20.7), (-45.1, -100.9), (77.77, 160.01), (-80.5, 3.3), (0.0, 0.0)] {
+        for &(la, lo) in &[
+            (10.3, 20.7),
+            (-45.1, -100.9),
+            (77.77, 160.01),
+            (-80.5, 3.3),
+            (0.0, 0.0),
+        ] {
             let (lat, lon) = (deg(la), deg(lo));
             let got = g.height(lat, lon, Interpolation::Cubic).unwrap();
-            assert!((got - p(lat, lon)).abs() < 1e-5, "{la} {lo}: {got} vs {}", p(lat, lon));
+            assert!(
+                (got - p(lat, lon)).abs() < 1e-5,
+                "{la} {lo}: {got} vs {}",
+                p(lat, lon)
+            );
         }
     }
 
@@ -354,10 +413,20 @@ mod tests {
     fn bilinear_reproduces_bilinear_functions() {
         let p = |lat: f64, lon: f64| 3.0 - 2.0 * lat + 1.5 * lon + 0.8 * lat * lon;
         let g = sampled(91, 180, -PI, p);
-        for &(la, lo) in &[(10.3, 20.7), (-45.1, -100.9), (88.5, 170.1), (-88.9, -179.2), (4.0, 6.0)] {
+        for &(la, lo) in &[
+            (10.3, 20.7),
+            (-45.1, -100.9),
+            (88.5, 170.1),
+            (-88.9, -179.2),
+            (4.0, 6.0),
+        ] {
             let (lat, lon) = (deg(la), deg(lo));
             let got = g.height(lat, lon, Interpolation::Bilinear).unwrap();
-            assert!((got - p(lat, lon)).abs() < 1e-5, "{la} {lo}: {got} vs {}", p(lat, lon));
+            assert!(
+                (got - p(lat, lon)).abs() < 1e-5,
+                "{la} {lo}: {got} vs {}",
+                p(lat, lon)
+            );
         }
     }
 
@@ -373,13 +442,18 @@ mod tests {
                 let lat = deg(-90.0 + i as f64 * 1.0 - 0.37 * (i % 2) as f64).max(-FRAC_PI_2);
                 let lon = deg(-180.0 + j as f64 * 1.0 + 0.29);
                 let exact = smooth(lat, lon);
-                max_cubic = max_cubic.max((g.height(lat, lon, Interpolation::Cubic).unwrap() - exact).abs());
-                max_bilinear = max_bilinear.max((g.height(lat, lon, Interpolation::Bilinear).unwrap() - exact).abs());
+                max_cubic = max_cubic
+                    .max((g.height(lat, lon, Interpolation::Cubic).unwrap() - exact).abs());
+                max_bilinear = max_bilinear
+                    .max((g.height(lat, lon, Interpolation::Bilinear).unwrap() - exact).abs());
             }
         }
         assert!(max_cubic < 1e-4, "cubic max error {max_cubic}");
         assert!(max_bilinear < 5e-2, "bilinear max error {max_bilinear}");
-        assert!(max_cubic * 20.0 < max_bilinear, "cubic {max_cubic} should beat bilinear {max_bilinear}");
+        assert!(
+            max_cubic * 20.0 < max_bilinear,
+            "cubic {max_cubic} should beat bilinear {max_bilinear}"
+        );
     }
 
     /// Values at nodes are the node values, for both schemes (cubic passes through the nodes).
@@ -391,7 +465,10 @@ mod tests {
             let lon = deg(-180.0) + c as f64 * g.layout().dlon;
             let node = f64::from(g.values()[r * 36 + c]);
             for m in [Interpolation::Cubic, Interpolation::Bilinear] {
-                assert!((g.height(lat.clamp(-FRAC_PI_2, FRAC_PI_2), lon, m).unwrap() - node).abs() < 1e-12);
+                assert!(
+                    (g.height(lat.clamp(-FRAC_PI_2, FRAC_PI_2), lon, m).unwrap() - node).abs()
+                        < 1e-12
+                );
             }
         }
     }
@@ -417,7 +494,10 @@ mod tests {
                     for seam in [0.0, PI] {
                         let east = g.height(lat, seam + 1e-7, m).unwrap();
                         let west = g.height(lat, seam - 1e-7, m).unwrap();
-                        assert!((east - west).abs() < 1e-4, "seam {seam} lat {la}: {west} vs {east}");
+                        assert!(
+                            (east - west).abs() < 1e-4,
+                            "seam {seam} lat {la}: {west} vs {east}"
+                        );
                         let exact = smooth(lat, seam);
                         assert!((east - exact).abs() < 5e-2, "seam value {east} vs {exact}");
                     }
@@ -438,7 +518,10 @@ mod tests {
                     let lon = deg(-180.0 + 5.0 * j as f64 + 0.1);
                     for m in [Interpolation::Cubic, Interpolation::Bilinear] {
                         let v = g.height(pole, lon, m).unwrap();
-                        assert!((v - exact).abs() < 1e-5, "pole {pole} lon {lon}: {v} vs {exact}");
+                        assert!(
+                            (v - exact).abs() < 1e-5,
+                            "pole {pole} lon {lon}: {v} vs {exact}"
+                        );
                         // Just inside the pole: close to the field (cubic), finite for both.
                         let near = g.height(pole - pole.signum() * 1e-3, lon, m).unwrap();
                         assert!((near - smooth(pole - pole.signum() * 1e-3, lon)).abs() < 5e-2);
@@ -459,17 +542,25 @@ mod tests {
     #[test]
     fn batch_equals_loop_and_refuses_bad_input() {
         let g = sampled(46, 90, 0.0, smooth);
-        let lat: Vec<f64> = (0..50).map(|k| deg(-90.0 + 3.6 * k as f64)).map(|v| v.min(FRAC_PI_2)).collect();
+        let lat: Vec<f64> = (0..50)
+            .map(|k| deg(-90.0 + 3.6 * k as f64))
+            .map(|v| v.min(FRAC_PI_2))
+            .collect();
         let lon: Vec<f64> = (0..50).map(|k| deg(-700.0 + 29.0 * k as f64)).collect();
         let batch = g.heights(&lat, &lon, Interpolation::Cubic).unwrap();
         for k in 0..50 {
-            assert_eq!(batch[k], g.height(lat[k], lon[k], Interpolation::Cubic).unwrap());
+            assert_eq!(
+                batch[k],
+                g.height(lat[k], lon[k], Interpolation::Cubic).unwrap()
+            );
         }
         let h: Vec<f64> = (0..50).map(|k| 100.0 * k as f64).collect();
         let mut big_h = vec![0.0; 50];
         let mut back = vec![0.0; 50];
-        g.ellipsoidal_to_orthometric_into(&lat, &lon, &h, Interpolation::Cubic, &mut big_h).unwrap();
-        g.orthometric_to_ellipsoidal_into(&lat, &lon, &big_h, Interpolation::Cubic, &mut back).unwrap();
+        g.ellipsoidal_to_orthometric_into(&lat, &lon, &h, Interpolation::Cubic, &mut big_h)
+            .unwrap();
+        g.orthometric_to_ellipsoidal_into(&lat, &lon, &big_h, Interpolation::Cubic, &mut back)
+            .unwrap();
         for k in 0..50 {
             assert!((big_h[k] - (h[k] - batch[k])).abs() < 1e-12);
             assert!((back[k] - h[k]).abs() < 1e-9);
@@ -478,42 +569,120 @@ mod tests {
         let mut bad_lat = lat.clone();
         bad_lat[7] = 1.6;
         let e = g.heights(&bad_lat, &lon, Interpolation::Cubic).unwrap_err();
-        assert!(matches!(e, Error::OutOfRange { arg: "lat", .. }) && e.to_string().contains("index 7"), "{e}");
+        assert!(
+            matches!(e, Error::OutOfRange { arg: "lat", .. }) && e.to_string().contains("index 7"),
+            "{e}"
+        );
         let mut nan_lon = lon.clone();
         nan_lon[3] = f64::NAN;
-        assert!(matches!(g.heights(&lat, &nan_lon, Interpolation::Cubic), Err(Error::NonFinite { arg: "lon", index: 3, .. })));
-        assert!(matches!(g.heights(&lat, &lon[..49], Interpolation::Cubic), Err(Error::Shape { arg: "lon", .. })));
-        assert!(matches!(g.height(f64::NAN, 0.0, Interpolation::Cubic), Err(Error::OutOfRange { arg: "lat", .. })));
-        assert!(matches!(g.height(0.0, f64::INFINITY, Interpolation::Cubic), Err(Error::NonFinite { arg: "lon", .. })));
-        assert!(Interpolation::parse("method", "spline").unwrap_err().to_string().contains("spline"));
-        assert_eq!(Interpolation::parse("method", "cubic").unwrap(), Interpolation::Cubic);
+        assert!(matches!(
+            g.heights(&lat, &nan_lon, Interpolation::Cubic),
+            Err(Error::NonFinite {
+                arg: "lon",
+                index: 3,
+                ..
+            })
+        ));
+        assert!(matches!(
+            g.heights(&lat, &lon[..49], Interpolation::Cubic),
+            Err(Error::Shape { arg: "lon", .. })
+        ));
+        assert!(matches!(
+            g.height(f64::NAN, 0.0, Interpolation::Cubic),
+            Err(Error::OutOfRange { arg: "lat", .. })
+        ));
+        assert!(matches!(
+            g.height(0.0, f64::INFINITY, Interpolation::Cubic),
+            Err(Error::NonFinite { arg: "lon", .. })
+        ));
+        assert!(Interpolation::parse("method", "spline")
+            .unwrap_err()
+            .to_string()
+            .contains("spline"));
+        assert_eq!(
+            Interpolation::parse("method", "cubic").unwrap(),
+            Interpolation::Cubic
+        );
     }
 
     /// Inconsistent layouts and values are refused with an error, never a panic.
     #[test]
     fn bad_grids_are_refused() {
-        let ok = GridLayout { rows: 19, cols: 36, lat0: -FRAC_PI_2, lon0: 0.0, dlat: PI / 18.0, dlon: TAU / 36.0 };
+        let ok = GridLayout {
+            rows: 19,
+            cols: 36,
+            lat0: -FRAC_PI_2,
+            lon0: 0.0,
+            dlat: PI / 18.0,
+            dlon: TAU / 36.0,
+        };
         let n = 19 * 36;
         assert!(GeoidGrid::new(ok, vec![0.0; n]).is_ok());
         let bad_layouts = [
-            GridLayout { rows: 1, dlat: PI, ..ok },
-            GridLayout { cols: 2, dlon: PI, ..ok },
-            GridLayout { cols: 35, dlon: TAU / 35.0, ..ok },
+            GridLayout {
+                rows: 1,
+                dlat: PI,
+                ..ok
+            },
+            GridLayout {
+                cols: 2,
+                dlon: PI,
+                ..ok
+            },
+            GridLayout {
+                cols: 35,
+                dlon: TAU / 35.0,
+                ..ok
+            },
             GridLayout { lat0: 0.0, ..ok },
-            GridLayout { lat0: FRAC_PI_2, ..ok },
-            GridLayout { dlat: PI / 19.0, ..ok },
-            GridLayout { dlat: -PI / 18.0, ..ok },
-            GridLayout { dlon: TAU / 35.0, ..ok },
-            GridLayout { dlon: f64::NAN, ..ok },
-            GridLayout { lon0: f64::INFINITY, ..ok },
+            GridLayout {
+                lat0: FRAC_PI_2,
+                ..ok
+            },
+            GridLayout {
+                dlat: PI / 19.0,
+                ..ok
+            },
+            GridLayout {
+                dlat: -PI / 18.0,
+                ..ok
+            },
+            GridLayout {
+                dlon: TAU / 35.0,
+                ..ok
+            },
+            GridLayout {
+                dlon: f64::NAN,
+                ..ok
+            },
+            GridLayout {
+                lon0: f64::INFINITY,
+                ..ok
+            },
         ];
         for layout in bad_layouts {
             let n = layout.rows * layout.cols;
-            assert!(matches!(GeoidGrid::new(layout, vec![0.0; n]), Err(Error::OutOfRange { arg: "layout", .. })), "{layout:?}");
+            assert!(
+                matches!(
+                    GeoidGrid::new(layout, vec![0.0; n]),
+                    Err(Error::OutOfRange { arg: "layout", .. })
+                ),
+                "{layout:?}"
+            );
         }
-        assert!(matches!(GeoidGrid::new(ok, vec![0.0; n - 1]), Err(Error::Shape { arg: "values", .. })));
+        assert!(matches!(
+            GeoidGrid::new(ok, vec![0.0; n - 1]),
+            Err(Error::Shape { arg: "values", .. })
+        ));
         let mut values = vec![0.0; n];
         values[5] = f32::NAN;
-        assert!(matches!(GeoidGrid::new(ok, values), Err(Error::NonFinite { arg: "values", index: 5, .. })));
+        assert!(matches!(
+            GeoidGrid::new(ok, values),
+            Err(Error::NonFinite {
+                arg: "values",
+                index: 5,
+                ..
+            })
+        ));
     }
 }
