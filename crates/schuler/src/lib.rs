@@ -10,5 +10,7 @@ pub mod attitude;
 pub mod earth;
 pub mod error;
 pub mod imu;
+pub mod strapdown;
+pub mod trajectory;
 
 pub use error::{Error, Result};

@@ -1,0 +1,260 @@
+//! Batch strapdown integration over flat row-major arrays, in bounded memory: the same
+//! [`Navigator::step`] as the streaming form (so results are bit-identical), output decimated
+//! every `output_every` steps, and resumable chunk by chunk ([`Navigator::run`]).
+
+use super::navigator::Navigator;
+use super::{Config, NavState};
+use crate::{Error, Result};
+
+/// Navigation solution rows. Row-major: `v_n` 3 per row, `q_nb` 4, `c_nb` 9 (row-major c_nb).
+/// The extra Fig. 3.21/3.22 arrays are filled only when requested (`extras`), and are NaN in the
+/// initial row (no step yet) except `c_nb`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Solution {
+    /// Time of each row since the start, s.
+    pub t: Vec<f64>,
+    /// Geodetic latitude, rad.
+    pub lat: Vec<f64>,
+    /// Longitude, rad, in (−π, π].
+    pub lon: Vec<f64>,
+    /// Height above the ellipsoid, m.
+    pub alt: Vec<f64>,
+    /// NED velocity, m/s (n×3).
+    pub v_n: Vec<f64>,
+    /// `q_nb`, scalar first, `q0 ≥ 0` (n×4).
+    pub q_nb: Vec<f64>,
+    /// Whether the arrays below are filled.
+    pub extras: bool,
+    /// Acceleration in navigation coordinates, m/s² (n×3), see [`super::StepOutputs`].
+    pub a_n: Vec<f64>,
+    /// Mean specific force in sensor coordinates, m/s² (n×3).
+    pub f_b: Vec<f64>,
+    /// Mean angular velocity in sensor coordinates, rad/s (n×3).
+    pub w_ib_b: Vec<f64>,
+    /// Angular velocity in navigation coordinates `c_nb · w_ib_b`, rad/s (n×3).
+    pub w_ib_n: Vec<f64>,
+    /// `c_nb` row-major (n×9), `v_n = c_nb · v_b`.
+    pub c_nb: Vec<f64>,
+}
+
+impl Solution {
+    /// An empty solution, with or without the extra outputs.
+    pub fn new(extras: bool) -> Solution {
+        Solution { extras, ..Default::default() }
+    }
+
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// Whether there are no rows.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+
+    fn reserve(&mut self, rows: usize) {
+        self.t.reserve(rows);
+        self.lat.reserve(rows);
+        self.lon.reserve(rows);
+        self.alt.reserve(rows);
+        self.v_n.reserve(3 * rows);
+        self.q_nb.reserve(4 * rows);
+        if self.extras {
+            for v in [&mut self.a_n, &mut self.f_b, &mut self.w_ib_b, &mut self.w_ib_n] {
+                v.reserve(3 * rows);
+            }
+            self.c_nb.reserve(9 * rows);
+        }
+    }
+
+    /// Appends the navigator's current state (and last-step outputs).
+    pub fn push(&mut self, nav: &Navigator) -> Result<()> {
+        let s = nav.state()?;
+        self.t.push(nav.time());
+        self.lat.push(s.lat);
+        self.lon.push(s.lon);
+        self.alt.push(s.alt);
+        self.v_n.extend_from_slice(&s.v_n);
+        self.q_nb.extend_from_slice(&s.q_nb.to_array());
+        if self.extras {
+            let o = nav.outputs()?;
+            self.a_n.extend_from_slice(&o.a_n);
+            self.f_b.extend_from_slice(&o.f_b);
+            self.w_ib_b.extend_from_slice(&o.w_ib_b);
+            self.w_ib_n.extend_from_slice(&o.w_ib_n);
+            self.c_nb.extend_from_slice(&o.c_nb);
+        }
+        Ok(())
+    }
+}
+
+/// Puts the step index into an error raised inside step `i`.
+fn at_step(i: usize, e: Error) -> Error {
+    match e {
+        Error::OutOfRange { arg, message } => Error::OutOfRange { arg, message: format!("at step {i}: {message}") },
+        Error::NonFinite { arg, value, .. } => Error::NonFinite { arg, index: i, value },
+        other => other,
+    }
+}
+
+/// Checks `values` (rows of `width`) for NaN/inf and names the first bad ROW in the error index.
+fn check_rows_finite(arg: &'static str, values: &[f64], width: usize) -> Result<()> {
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(k) => Err(Error::NonFinite { arg, index: k / width, value: values[k] }),
+    }
+}
+
+/// Number of intervals n of a batch: `theta_b` and `dv_b` of `n·subsamples` rows of 3, `dt` of
+/// length 1 (constant) or n, `altimeter` of length n.
+fn check_batch(m: usize, dt: &[f64], theta_b: &[f64], dv_b: &[f64], altimeter: Option<&[f64]>) -> Result<usize> {
+    let rows = theta_b.len() / 3;
+    let shape_err = |arg, got: String| Error::Shape { arg, expected: format!("(n·{m}, 3) values with subsamples = {m}"), got };
+    if theta_b.len() % 3 != 0 || rows % m != 0 {
+        return Err(shape_err("theta_b", format!("{} values", theta_b.len())));
+    }
+    if dv_b.len() != theta_b.len() {
+        return Err(Error::Shape {
+            arg: "dv_b",
+            expected: format!("the shape of theta_b ({rows}, 3)"),
+            got: format!("{} values", dv_b.len()),
+        });
+    }
+    let n = rows / m;
+    if dt.len() != 1 && dt.len() != n {
+        return Err(Error::Shape { arg: "dt", expected: format!("a scalar or length n = {n}"), got: format!("length {}", dt.len()) });
+    }
+    if let Some(i) = dt.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
+        return Err(Error::OutOfRange { arg: "dt", message: format!("must be positive and finite (s), got {} at index {i}", dt[i]) });
+    }
+    check_rows_finite("theta_b", theta_b, 3 * m)?;
+    check_rows_finite("dv_b", dv_b, 3 * m)?;
+    if let Some(a) = altimeter {
+        if a.len() != n {
+            return Err(Error::Shape { arg: "altimeter", expected: format!("length n = {n}"), got: format!("length {}", a.len()) });
+        }
+        check_rows_finite("altimeter", a, 1)?;
+    }
+    Ok(n)
+}
+
+impl Navigator {
+    /// Runs one chunk of `n` intervals: `theta_b`, `dv_b` hold `n·subsamples` rows of 3
+    /// body-frame increments (rad, m/s), `dt` one interval length (s) for all or n of them,
+    /// `altimeter` n heights (m, at the end of each interval) or `None`. After every step whose
+    /// global count is a multiple of `output_every`, appends a row to `out` (so successive chunks
+    /// decimate exactly as one call). Memory: `out` grows by n/output_every rows, reserved once.
+    ///
+    /// All inputs are checked before the first step (errors name the row); an error inside step
+    /// i (e.g. a NED track reaching the pole) names i and leaves the navigator after step i − 1.
+    pub fn run(
+        &mut self,
+        dt: &[f64],
+        theta_b: &[f64],
+        dv_b: &[f64],
+        altimeter: Option<&[f64]>,
+        output_every: usize,
+        out: &mut Solution,
+    ) -> Result<()> {
+        if output_every == 0 {
+            return Err(Error::OutOfRange { arg: "output_every", message: "must be at least 1".to_string() });
+        }
+        let m = self.config().subsamples;
+        let n = check_batch(m, dt, theta_b, dv_b, altimeter)?;
+        out.reserve(n / output_every + 1);
+        let w = 3 * m;
+        for i in 0..n {
+            let h = if dt.len() == 1 { dt[0] } else { dt[i] };
+            let rows = i * w..(i + 1) * w;
+            self.step_with_altimeter(h, &theta_b[rows.clone()], &dv_b[rows], altimeter.map(|a| a[i]))
+                .map_err(|e| at_step(i, e))?;
+            if self.steps() % output_every as u64 == 0 {
+                out.push(self).map_err(|e| at_step(i, e))?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Integrates a whole record from `init`: the initial state is the first row, then every
+/// `output_every`-th step. See [`Navigator::run`] for the inputs.
+#[allow(clippy::too_many_arguments)]
+pub fn integrate(
+    cfg: Config,
+    init: NavState,
+    dt: &[f64],
+    theta_b: &[f64],
+    dv_b: &[f64],
+    altimeter: Option<&[f64]>,
+    output_every: usize,
+    extras: bool,
+) -> Result<Solution> {
+    let mut nav = Navigator::new(cfg, init)?;
+    let mut out = Solution::new(extras);
+    out.push(&nav)?;
+    nav.run(dt, theta_b, dv_b, altimeter, output_every, &mut out)?;
+    Ok(out)
+}
+
+/// How sampled rates become increments ([`increments_from_rates`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RateMethod {
+    /// Rates sampled at the n + 1 interval boundaries: `Δθ_k = ½ (w_k + w_{k+1}) dt_k`
+    /// (second order; exact for rates linear within each interval).
+    Trapezoid,
+    /// n rates that are interval means (or held constant over the interval):
+    /// `Δθ_k = w_k dt_k` (first order for point samples).
+    Rectangle,
+}
+
+impl RateMethod {
+    /// Parses `"trapezoid"` or `"rectangle"`.
+    pub fn parse(name: &str) -> Result<RateMethod> {
+        match name {
+            "trapezoid" => Ok(RateMethod::Trapezoid),
+            "rectangle" => Ok(RateMethod::Rectangle),
+            _ => Err(Error::OutOfRange { arg: "method", message: format!("unknown rate method {name:?}; expected trapezoid or rectangle") }),
+        }
+    }
+}
+
+/// Gyro and accelerometer increments (rad, m/s; n rows of 3 each) from sampled body rates
+/// `w_ib_b` (rad/s) and specific forces `f_ib_b` (m/s²): n + 1 rows each for
+/// [`RateMethod::Trapezoid`], n rows for [`RateMethod::Rectangle`]; `dt` (s) of length 1 or n.
+pub fn increments_from_rates(method: RateMethod, dt: &[f64], w_ib_b: &[f64], f_ib_b: &[f64]) -> Result<(Vec<f64>, Vec<f64>)> {
+    let rows = crate::error::check_rows("w_ib_b", w_ib_b, 3)?;
+    if f_ib_b.len() != w_ib_b.len() {
+        return Err(Error::Shape { arg: "f_ib_b", expected: format!("the shape of w_ib_b ({rows}, 3)"), got: format!("{} values", f_ib_b.len()) });
+    }
+    let n = match method {
+        RateMethod::Trapezoid => rows.checked_sub(1).ok_or_else(|| Error::Shape {
+            arg: "w_ib_b",
+            expected: "at least 2 rows (n + 1 samples at the interval boundaries)".to_string(),
+            got: "0 rows".to_string(),
+        })?,
+        RateMethod::Rectangle => rows,
+    };
+    if dt.len() != 1 && dt.len() != n {
+        return Err(Error::Shape { arg: "dt", expected: format!("a scalar or length n = {n}"), got: format!("length {}", dt.len()) });
+    }
+    if let Some(i) = dt.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
+        return Err(Error::OutOfRange { arg: "dt", message: format!("must be positive and finite (s), got {} at index {i}", dt[i]) });
+    }
+    check_rows_finite("w_ib_b", w_ib_b, 3)?;
+    check_rows_finite("f_ib_b", f_ib_b, 3)?;
+    let mut th = vec![0.0; 3 * n];
+    let mut dv = vec![0.0; 3 * n];
+    for k in 0..n {
+        let h = if dt.len() == 1 { dt[0] } else { dt[k] };
+        for j in 0..3 {
+            let (a, b) = match method {
+                RateMethod::Trapezoid => (0.5 * (w_ib_b[3 * k + j] + w_ib_b[3 * k + 3 + j]), 0.5 * (f_ib_b[3 * k + j] + f_ib_b[3 * k + 3 + j])),
+                RateMethod::Rectangle => (w_ib_b[3 * k + j], f_ib_b[3 * k + j]),
+            };
+            th[3 * k + j] = a * h;
+            dv[3 * k + j] = b * h;
+        }
+    }
+    Ok((th, dv))
+}

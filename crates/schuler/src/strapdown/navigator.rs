@@ -1,0 +1,438 @@
+//! The streaming strapdown navigator: one update interval per [`Navigator::step`], no
+//! allocation, usable in a fixed-rate real-time loop. The batch form
+//! ([`crate::strapdown::integrate`]) runs the same `step`, so both give bit-identical results.
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::coning::{interval_increments, ConingHistory, MAX_SUBSAMPLES};
+use super::{Config, MechFrame, NavState, VerticalChannel};
+use crate::attitude::{dcm_from_quat, quat_from_dcm, quat_from_rotvec, quat_multiply, Quat};
+use crate::earth::geodetic::Geodetic;
+use crate::earth::local_frames::{dcm_ecef_to_ned, dcm_wander_to_ned};
+use crate::earth::normal_gravity::NormalGravity;
+use crate::earth::Ellipsoid;
+use crate::error::{check_finite, check_latitude};
+use crate::{Error, Result};
+
+/// Quantities of the last step in the form of seed Figs. 3.21/3.22 (all SI, NED = n).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepOutputs {
+    /// Acceleration in navigation coordinates: the velocity change of the step in the
+    /// mechanization frame over `T`, resolved in NED at `t_k`, m/s². For NED exactly
+    /// `(v_n(k) − v_n(k−1))/T`.
+    pub a_n: [f64; 3],
+    /// Mean specific force in sensor (body) coordinates over the step, `Σ Δv_b / T`, m/s².
+    pub f_b: [f64; 3],
+    /// Mean angular velocity in sensor coordinates over the step, `w_ib_b = Σ Δθ_b / T`, rad/s.
+    pub w_ib_b: [f64; 3],
+    /// The same angular velocity in navigation coordinates, `w_ib_n = c_nb(k) · w_ib_b`, rad/s.
+    pub w_ib_n: [f64; 3],
+    /// `c_nb` at `t_k` (sensor to navigation, `v_n = c_nb · v_b`), row-major.
+    pub c_nb: [f64; 9],
+}
+
+/// Streaming strapdown navigator (see the module notes of [`crate::strapdown`]).
+///
+/// Internal state by frame: NED `pos = [φ, λ, h]`, `v = v_n`, `q = q_nb`; wander `q_pos = q_ew`
+/// (`v_e = q_ew ⊗ v_w ⊗ q_ew*`), `pos[2] = h`, `v = v_w`, `q = q_wb`; ECEF `pos = r_e`,
+/// `v = v_e`, `q = q_eb`.
+#[derive(Debug, Clone)]
+pub struct Navigator {
+    cfg: Config,
+    ell: Ellipsoid,
+    grav: &'static NormalGravity,
+    t: f64,
+    steps: u64,
+    pos: Vector3<f64>,
+    q_pos: Quat,
+    v: Vector3<f64>,
+    q: Quat,
+    /// Velocity change of the previous step (frame coordinates), for the mid-interval estimate.
+    dv_prev: Vector3<f64>,
+    /// Wander: transport rate w_ew_w of the previous step (rad/s), for the mid-interval estimate.
+    rho_prev: Vector3<f64>,
+    /// NED: r_M + h and r_T + h of the previous step (m), for the mid-interval estimate.
+    rm_h: f64,
+    hist: ConingHistory,
+    /// Altimeter loop gains and accumulated vertical acceleration correction (down, m/s²).
+    gains: [f64; 3],
+    vbias: f64,
+    last_dt: f64,
+    last_theta: Vector3<f64>,
+    last_dv_b: Vector3<f64>,
+    last_dv: Vector3<f64>,
+}
+
+fn v3(a: [f64; 3]) -> Vector3<f64> {
+    Vector3::new(a[0], a[1], a[2])
+}
+
+fn arr(v: &Vector3<f64>) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+/// Unit quaternion product with renormalization (keeps rounding from accumulating).
+fn unit(q: Quat) -> Quat {
+    let n = q.norm();
+    Quat::new(q.q0 / n, q.q1 / n, q.q2 / n, q.q3 / n)
+}
+
+/// Wraps a longitude to (−π, π].
+fn wrap_lon(lon: f64) -> f64 {
+    use std::f64::consts::PI;
+    if lon > PI {
+        lon - 2.0 * PI
+    } else if lon <= -PI {
+        lon + 2.0 * PI
+    } else {
+        lon
+    }
+}
+
+/// Geodetic latitude, longitude (rad) and wander angle α (rad) of the wander frame `c_ew`
+/// (`v_e = c_ew · v_w`): the third column is the down axis in e, `[−cφcλ, −cφsλ, −sφ]`;
+/// α = atan2(x_w·E, x_w·N). On the polar axis λ is whatever atan2 gives (0), and α is
+/// consistent with it (only λ + α ... is defined there; c_ew itself stays regular).
+fn wander_geo(c_ew: &Matrix3<f64>) -> Result<(f64, f64, f64, Matrix3<f64>)> {
+    let d = c_ew.column(2);
+    let lat = (-d.z).atan2(d.x.hypot(d.y));
+    let lon = (-d.y).atan2(-d.x);
+    let c_ne = dcm_ecef_to_ned(lat, lon)?;
+    let c_nw = c_ne * c_ew;
+    let alpha = c_nw[(1, 0)].atan2(c_nw[(0, 0)]);
+    Ok((lat, lon, alpha, c_ne))
+}
+
+impl Navigator {
+    /// Starts a navigator at `init` (geodetic position, NED velocity, `q_nb`) with `cfg`.
+    ///
+    /// Errors: invalid `cfg` ([`Config::check`]), |lat| > π/2, non-finite values, a
+    /// non-unit `q_nb` (beyond [`crate::attitude::UNIT_TOLERANCE`]), or a NED start on the polar
+    /// axis.
+    pub fn new(cfg: Config, init: NavState) -> Result<Navigator> {
+        cfg.check()?;
+        let geo = Geodetic { lat: init.lat, lon: init.lon, alt: init.alt };
+        geo.check()?;
+        check_finite("v_n", &init.v_n)?;
+        let q_nb = init.q_nb.unit_checked("q_nb")?;
+        let ell = Ellipsoid::WGS84;
+        let grav = NormalGravity::wgs84();
+        let r = ell.radii(init.lat)?;
+        let v_n = v3(init.v_n);
+        let gains = match cfg.vertical {
+            VerticalChannel::Free => [0.0; 3],
+            VerticalChannel::Altimeter { tau } => {
+                // 2g/R with the local gravity and the Gaussian mean radius at the start
+                let g = grav.gravity_n(init.lat, init.alt)?[2];
+                let rg = (r.r_meridian * r.r_transverse).sqrt() + init.alt;
+                [3.0 / tau, 3.0 / (tau * tau) + 2.0 * g / rg, 1.0 / (tau * tau * tau)]
+            }
+        };
+        let mut nav = Navigator {
+            cfg,
+            ell,
+            grav,
+            t: 0.0,
+            steps: 0,
+            pos: Vector3::zeros(),
+            q_pos: Quat::IDENTITY,
+            v: v_n,
+            q: q_nb,
+            dv_prev: Vector3::zeros(),
+            rho_prev: Vector3::zeros(),
+            rm_h: r.r_meridian + init.alt,
+            hist: ConingHistory::default(),
+            gains,
+            vbias: 0.0,
+            last_dt: f64::NAN,
+            last_theta: Vector3::repeat(f64::NAN),
+            last_dv_b: Vector3::repeat(f64::NAN),
+            last_dv: Vector3::repeat(f64::NAN),
+        };
+        match cfg.frame {
+            MechFrame::Ned => {
+                ell.transport_rate_n(init.lat, init.alt, init.v_n)?; // refuses the polar axis
+                nav.pos = Vector3::new(init.lat, init.lon, init.alt);
+            }
+            MechFrame::Wander => {
+                // wander angle 0 at the start: w = n
+                let c_en = dcm_ecef_to_ned(init.lat, init.lon)?.transpose();
+                nav.q_pos = quat_from_dcm(&c_en);
+                nav.pos = Vector3::new(0.0, 0.0, init.alt);
+                nav.rho_prev = v3(ell.transport_rate_w(init.lat, init.alt, 0.0, init.v_n)?);
+            }
+            MechFrame::Ecef => {
+                let c_en = dcm_ecef_to_ned(init.lat, init.lon)?.transpose();
+                nav.pos = v3(ell.lla_to_ecef(geo)?);
+                nav.v = c_en * v_n;
+                nav.q = unit(quat_multiply(quat_from_dcm(&c_en), q_nb));
+            }
+        }
+        Ok(nav)
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &Config {
+        &self.cfg
+    }
+
+    /// Time since the start, s (sum of the step lengths).
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// Number of steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// One update interval of length `dt` (s) from `theta_b` and `dv_b`, each `subsamples` rows
+    /// of 3 body-frame increments (rad, m/s) in time order, with a free vertical channel for
+    /// this step. See [`Navigator::step_with_altimeter`].
+    pub fn step(&mut self, dt: f64, theta_b: &[f64], dv_b: &[f64]) -> Result<()> {
+        self.step_with_altimeter(dt, theta_b, dv_b, None)
+    }
+
+    /// One update interval with an optional altimeter height `alt_ref` (m above the ellipsoid,
+    /// at `t_k`) for the vertical loop ([`VerticalChannel::Altimeter`]; ignored when the channel
+    /// is free). On error the state is unchanged.
+    ///
+    /// Errors: `dt` not positive and finite; `theta_b`/`dv_b` not `3·subsamples` finite values;
+    /// a NED step onto the polar axis (use the wander frame).
+    pub fn step_with_altimeter(&mut self, dt: f64, theta_b: &[f64], dv_b: &[f64], alt_ref: Option<f64>) -> Result<()> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(Error::OutOfRange { arg: "dt", message: format!("the step must be positive and finite (s), got {dt}") });
+        }
+        let m = self.cfg.subsamples;
+        for (arg, x) in [("theta_b", theta_b), ("dv_b", dv_b)] {
+            if x.len() != 3 * m {
+                return Err(Error::Shape {
+                    arg,
+                    expected: format!("{m} sub-sample rows of 3 ({} values)", 3 * m),
+                    got: format!("{} values", x.len()),
+                });
+            }
+            check_finite(arg, x)?;
+        }
+        if let Some(h) = alt_ref {
+            check_finite("altimeter", &[h])?;
+        }
+        let mut th = [Vector3::zeros(); MAX_SUBSAMPLES];
+        let mut dv = [Vector3::zeros(); MAX_SUBSAMPLES];
+        for i in 0..m {
+            th[i] = Vector3::new(theta_b[3 * i], theta_b[3 * i + 1], theta_b[3 * i + 2]);
+            dv[i] = Vector3::new(dv_b[3 * i], dv_b[3 * i + 1], dv_b[3 * i + 2]);
+        }
+        let mut hist = self.hist;
+        let (phi, dv_sf_b) = interval_increments(self.cfg.coning, dt, &th[..m], &dv[..m], &mut hist)?;
+        let alt_ref = match self.cfg.vertical {
+            VerticalChannel::Free => None,
+            VerticalChannel::Altimeter { .. } => alt_ref,
+        };
+        let dv_frame = match self.cfg.frame {
+            MechFrame::Ned => self.step_ned(dt, &phi, &dv_sf_b, alt_ref)?,
+            MechFrame::Wander => self.step_wander(dt, &phi, &dv_sf_b, alt_ref)?,
+            MechFrame::Ecef => self.step_ecef(dt, &phi, &dv_sf_b, alt_ref)?,
+        };
+        self.hist = hist;
+        self.dv_prev = dv_frame;
+        self.t += dt;
+        self.steps += 1;
+        self.last_dt = dt;
+        self.last_theta = th[..m].iter().sum();
+        self.last_dv_b = dv[..m].iter().sum();
+        self.last_dv = dv_frame;
+        Ok(())
+    }
+
+    /// The altimeter loop on height `h` (m, up) and down velocity `v_d` (m/s) at the end of a
+    /// step: returns the corrections (Δh, Δv_D) and updates the accumulated correction.
+    fn vertical_loop(&mut self, dt: f64, h: f64, alt_ref: Option<f64>) -> (f64, f64) {
+        match alt_ref {
+            None => (0.0, self.vbias * dt),
+            Some(r) => {
+                let dh = h - r;
+                let [k1, k2, k3] = self.gains;
+                self.vbias += k3 * dh * dt;
+                (-k1 * dh * dt, (k2 * dh + self.vbias) * dt)
+            }
+        }
+    }
+
+    /// Velocity update common to all frames: `(I − ½[ζ×]) c_fb Δv_sf_b + (g − (2w_ie + w_ef) × v_mid) T`.
+    fn velocity_change(
+        q: &Quat,
+        dv_sf_b: &Vector3<f64>,
+        w_ie: &Vector3<f64>,
+        w_ef: &Vector3<f64>,
+        g: &Vector3<f64>,
+        v_mid: &Vector3<f64>,
+        dt: f64,
+    ) -> Vector3<f64> {
+        let zeta = (w_ie + w_ef) * dt;
+        let dv_sf = q.rotate(dv_sf_b);
+        let dv_sf = dv_sf - 0.5 * zeta.cross(&dv_sf);
+        dv_sf + (g - (2.0 * w_ie + w_ef).cross(v_mid)) * dt
+    }
+
+    /// `q(k) = exp(−ζ) ⊗ q(k−1) ⊗ exp(φ)`, normalized.
+    fn attitude_update(q: Quat, zeta: &Vector3<f64>, phi: &Vector3<f64>) -> Quat {
+        unit(quat_multiply(quat_multiply(quat_from_rotvec(&-zeta), q), quat_from_rotvec(phi)))
+    }
+
+    fn step_ned(&mut self, dt: f64, phi: &Vector3<f64>, dv_sf_b: &Vector3<f64>, alt_ref: Option<f64>) -> Result<Vector3<f64>> {
+        let (lat, lon, h) = (self.pos.x, self.pos.y, self.pos.z);
+        let v0 = self.v;
+        // mid-interval point extrapolated from the previous step
+        let v_mid = v0 + 0.5 * self.dv_prev;
+        let lat_m = lat + 0.5 * dt * v_mid.x / self.rm_h;
+        let h_m = h - 0.5 * dt * v_mid.z;
+        check_latitude("lat", lat_m)?;
+        let w_ie = v3(self.ell.earth_rate_n(lat_m)?);
+        let w_en = v3(self.ell.transport_rate_n(lat_m, h_m, arr(&v_mid))?);
+        let g = v3(self.grav.gravity_n(lat_m, h_m)?);
+        let dv = Self::velocity_change(&self.q, dv_sf_b, &w_ie, &w_en, &g, &v_mid, dt);
+        let mut v1 = v0 + dv;
+        // position: trapezoid on velocity, radii at the mid-interval point
+        let vbar = 0.5 * (v0 + v1);
+        let mut h1 = h - dt * vbar.z;
+        let hbar = 0.5 * (h + h1);
+        let r = self.ell.radii(lat_m)?;
+        let rm_h = r.r_meridian + hbar;
+        let lat1 = lat + dt * vbar.x / rm_h;
+        check_latitude("lat", lat1)?;
+        let latbar = 0.5 * (lat + lat1);
+        let lon1 = wrap_lon(lon + dt * vbar.y / ((r.r_transverse + hbar) * latbar.cos()));
+        // attitude: navigation-frame rotation at the true mid-interval state (earth rate at the
+        // estimated mid latitude: it differs from latbar by O(T³), far below rounding of ζ)
+        let w_en_bar = v3(self.ell.transport_rate_n(latbar, hbar, arr(&vbar))?);
+        let q1 = Self::attitude_update(self.q, &((w_ie + w_en_bar) * dt), phi);
+        let (dh, dvd) = self.vertical_loop(dt, h1, alt_ref);
+        h1 += dh;
+        v1.z += dvd;
+        self.pos = Vector3::new(lat1, lon1, h1);
+        self.v = v1;
+        self.q = q1;
+        self.rm_h = rm_h;
+        Ok(v1 - v0)
+    }
+
+    fn step_wander(&mut self, dt: f64, phi: &Vector3<f64>, dv_sf_b: &Vector3<f64>, alt_ref: Option<f64>) -> Result<Vector3<f64>> {
+        let h = self.pos.z;
+        let v0 = self.v;
+        let v_mid = v0 + 0.5 * self.dv_prev;
+        let h_m = h - 0.5 * dt * v_mid.z;
+        // mid-interval wander frame from the previous transport rate
+        let q_ew_m = quat_multiply(self.q_pos, quat_from_rotvec(&(0.5 * dt * self.rho_prev)));
+        let c_ew_m = dcm_from_quat(q_ew_m);
+        let (lat_m, _, alpha_m, _) = wander_geo(&c_ew_m)?;
+        // earth rate: w_ie_w = c_we · [0, 0, ω] (the third row of c_ew), regular at the poles
+        let w_ie = self.ell.omega * Vector3::new(c_ew_m[(2, 0)], c_ew_m[(2, 1)], c_ew_m[(2, 2)]);
+        let rho = v3(self.ell.transport_rate_w(lat_m, h_m, alpha_m, arr(&v_mid))?);
+        let c_wn = dcm_wander_to_ned(alpha_m)?.transpose();
+        let g = c_wn * v3(self.grav.gravity_n(lat_m, h_m)?);
+        let dv = Self::velocity_change(&self.q, dv_sf_b, &w_ie, &rho, &g, &v_mid, dt);
+        let mut v1 = v0 + dv;
+        let vbar = 0.5 * (v0 + v1);
+        let mut h1 = h - dt * vbar.z;
+        let hbar = 0.5 * (h + h1);
+        let rho_bar = v3(self.ell.transport_rate_w(lat_m, hbar, alpha_m, arr(&vbar))?);
+        // ċ_ew = c_ew [w_ew_w×]  ⇒  q_ew(k) = q_ew(k−1) ⊗ exp(w_ew_w T)
+        let q_ew1 = unit(quat_multiply(self.q_pos, quat_from_rotvec(&(rho_bar * dt))));
+        let q1 = Self::attitude_update(self.q, &((w_ie + rho_bar) * dt), phi);
+        let (dh, dvd) = self.vertical_loop(dt, h1, alt_ref);
+        h1 += dh;
+        v1.z += dvd;
+        self.q_pos = q_ew1;
+        self.pos.z = h1;
+        self.v = v1;
+        self.q = q1;
+        self.rho_prev = rho_bar;
+        Ok(v1 - v0)
+    }
+
+    fn step_ecef(&mut self, dt: f64, phi: &Vector3<f64>, dv_sf_b: &Vector3<f64>, alt_ref: Option<f64>) -> Result<Vector3<f64>> {
+        let r0 = self.pos;
+        let v0 = self.v;
+        let v_mid = v0 + 0.5 * self.dv_prev;
+        let r_m = r0 + 0.5 * dt * v_mid;
+        let w_ie = Vector3::new(0.0, 0.0, self.ell.omega);
+        let g = v3(self.grav.gravity_e(&arr(&r_m))?);
+        let dv = Self::velocity_change(&self.q, dv_sf_b, &w_ie, &Vector3::zeros(), &g, &v_mid, dt);
+        let mut v1 = v0 + dv;
+        let mut r1 = r0 + 0.5 * dt * (v0 + v1);
+        let q1 = Self::attitude_update(self.q, &(w_ie * dt), phi);
+        if alt_ref.is_some() || self.vbias != 0.0 {
+            let geo = self.ell.ecef_to_lla(arr(&r1))?;
+            let c_ne = dcm_ecef_to_ned(geo.lat, geo.lon)?;
+            let down = Vector3::new(c_ne[(2, 0)], c_ne[(2, 1)], c_ne[(2, 2)]);
+            let (dh, dvd) = self.vertical_loop(dt, geo.alt, alt_ref);
+            r1 -= dh * down;
+            v1 += dvd * down;
+        }
+        self.pos = r1;
+        self.v = v1;
+        self.q = q1;
+        Ok(v1 - v0)
+    }
+
+    /// Current state in the common form (geodetic position, NED velocity, `q_nb`).
+    pub fn state(&self) -> Result<NavState> {
+        let (lat, lon, alt, c_nf) = self.geo_and_c_nf()?;
+        let q_nf = match self.cfg.frame {
+            MechFrame::Ned => Quat::IDENTITY,
+            _ => quat_from_dcm(&c_nf),
+        };
+        let v_n = c_nf * self.v;
+        let q_nb = if self.cfg.frame == MechFrame::Ned { self.q } else { unit(quat_multiply(q_nf, self.q)) };
+        // q and −q are the same rotation: report the one with q0 ≥ 0
+        let q_nb = q_nb.canonical();
+        Ok(NavState { lat, lon, alt, v_n: arr(&v_n), q_nb })
+    }
+
+    /// (φ, λ, h) and the rotation c_nf from the mechanization frame f into NED.
+    fn geo_and_c_nf(&self) -> Result<(f64, f64, f64, Matrix3<f64>)> {
+        Ok(match self.cfg.frame {
+            MechFrame::Ned => (self.pos.x, self.pos.y, self.pos.z, Matrix3::identity()),
+            MechFrame::Wander => {
+                let c_ew = dcm_from_quat(self.q_pos);
+                let (lat, lon, _, c_ne) = wander_geo(&c_ew)?;
+                (lat, lon, self.pos.z, c_ne * c_ew)
+            }
+            MechFrame::Ecef => {
+                let geo = self.ell.ecef_to_lla(arr(&self.pos))?;
+                (geo.lat, geo.lon, geo.alt, dcm_ecef_to_ned(geo.lat, geo.lon)?)
+            }
+        })
+    }
+
+    /// Wander angle α (rad) of the wander mechanization (`v_n = c_nw(α) · v_w`); `None` for the
+    /// other frames.
+    pub fn wander_angle(&self) -> Result<Option<f64>> {
+        if self.cfg.frame != MechFrame::Wander {
+            return Ok(None);
+        }
+        Ok(Some(wander_geo(&dcm_from_quat(self.q_pos))?.2))
+    }
+
+    /// The Fig. 3.21/3.22 quantities of the last step (NaN before the first step, except `c_nb`).
+    pub fn outputs(&self) -> Result<StepOutputs> {
+        let (_, _, _, c_nf) = self.geo_and_c_nf()?;
+        let c_nb = c_nf * dcm_from_quat(self.q);
+        let dt = self.last_dt;
+        let w_b = self.last_theta / dt;
+        let mut c = [0.0; 9];
+        for i in 0..3 {
+            for j in 0..3 {
+                c[3 * i + j] = c_nb[(i, j)];
+            }
+        }
+        Ok(StepOutputs {
+            a_n: arr(&(c_nf * self.last_dv / dt)),
+            f_b: arr(&(self.last_dv_b / dt)),
+            w_ib_b: arr(&w_b),
+            w_ib_n: arr(&(c_nb * w_b)),
+            c_nb: c,
+        })
+    }
+}
