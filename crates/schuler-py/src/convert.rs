@@ -20,8 +20,7 @@ pub fn to_py_err(e: Error) -> PyErr {
 
 /// Borrows a C-contiguous float64 array as a flat slice, naming `arg` if it is not contiguous.
 pub fn slice1<'a>(arg: &str, a: &'a PyReadonlyArray1<'_, f64>) -> PyResult<&'a [f64]> {
-    a.as_slice()
-        .map_err(|_| PyValueError::new_err(format!("`{arg}` must be a C-contiguous float64 array")))
+    c_slice(arg, a.as_slice().ok().filter(|_| a.is_c_contiguous()))
 }
 
 /// Borrows a C-contiguous `(n, width)` float64 array as a flat row-major slice.
@@ -33,8 +32,12 @@ pub fn slice2<'a>(arg: &str, a: &'a PyReadonlyArray2<'_, f64>, width: usize) -> 
             shape[0], shape[1]
         )));
     }
-    a.as_slice()
-        .map_err(|_| PyValueError::new_err(format!("`{arg}` must be a C-contiguous float64 array")))
+    // `as_slice` also accepts Fortran-ordered data, which would be read column by column.
+    c_slice(arg, a.as_slice().ok().filter(|_| a.is_c_contiguous()))
+}
+
+fn c_slice<'a>(arg: &str, s: Option<&'a [f64]>) -> PyResult<&'a [f64]> {
+    s.ok_or_else(|| PyValueError::new_err(format!("`{arg}` must be a C-contiguous float64 array")))
 }
 
 /// Returns a flat row-major buffer as an `(n, width)` NumPy array without copying twice.
