@@ -12,7 +12,11 @@ use crate::convert::{rows_to_py, slice1, slice2, to_py_err, vec_to_py};
 
 type Unary = fn(&[f64], &mut [f64]) -> CoreResult<()>;
 type Binary = fn(&[f64], &[f64], &mut [f64]) -> CoreResult<()>;
-type Angles<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
+type Angles<'py> = (
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+);
 
 fn unary<'py>(
     py: Python<'py>,
@@ -62,7 +66,11 @@ fn from_angles<'py>(
     wout: usize,
     f: FromAngles,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let (r, p, y) = (slice1("roll", roll)?, slice1("pitch", pitch)?, slice1("yaw", yaw)?);
+    let (r, p, y) = (
+        slice1("roll", roll)?,
+        slice1("pitch", pitch)?,
+        slice1("yaw", yaw)?,
+    );
     let out = py
         .detach(|| {
             let mut out = vec![0.0; r.len() * wout];
@@ -72,7 +80,13 @@ fn from_angles<'py>(
     rows_to_py(py, out, wout)
 }
 
-fn to_angles<'py>(py: Python<'py>, arg: &str, a: &PyReadonlyArray2<'py, f64>, win: usize, f: ToAngles) -> PyResult<Angles<'py>> {
+fn to_angles<'py>(
+    py: Python<'py>,
+    arg: &str,
+    a: &PyReadonlyArray2<'py, f64>,
+    win: usize,
+    f: ToAngles,
+) -> PyResult<Angles<'py>> {
     let s = slice2(arg, a, win)?;
     let n = s.len() / win;
     let (r, p, y) = py
@@ -120,68 +134,122 @@ fn euler_from_quat<'py>(py: Python<'py>, q: PyReadonlyArray2<'py, f64>) -> PyRes
 
 /// Quaternions (n, 4), q0 >= 0, of row-major DCMs (n, 9) (Shepperd's method).
 #[pyfunction]
-fn quat_from_dcm<'py>(py: Python<'py>, c: PyReadonlyArray2<'py, f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+fn quat_from_dcm<'py>(
+    py: Python<'py>,
+    c: PyReadonlyArray2<'py, f64>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
     unary(py, "c", &c, (9, 4), batch::quat_from_dcm_batch)
 }
 
 /// Row-major DCMs (n, 9) of unit quaternions (n, 4): c v = q (x) v (x) q*.
 #[pyfunction]
-fn dcm_from_quat<'py>(py: Python<'py>, q: PyReadonlyArray2<'py, f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+fn dcm_from_quat<'py>(
+    py: Python<'py>,
+    q: PyReadonlyArray2<'py, f64>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
     unary(py, "q", &q, (4, 9), batch::dcm_from_quat_batch)
 }
 
 /// Quaternions (n, 4) = exp(rv) of rotation vectors (n, 3), rad.
 #[pyfunction]
-fn quat_from_rotvec<'py>(py: Python<'py>, rv: PyReadonlyArray2<'py, f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+fn quat_from_rotvec<'py>(
+    py: Python<'py>,
+    rv: PyReadonlyArray2<'py, f64>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
     unary(py, "rv", &rv, (3, 4), batch::quat_from_rotvec_batch)
 }
 
 /// Rotation vectors (n, 3), rad, angle <= pi, of unit quaternions (n, 4).
 #[pyfunction]
-fn rotvec_from_quat<'py>(py: Python<'py>, q: PyReadonlyArray2<'py, f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+fn rotvec_from_quat<'py>(
+    py: Python<'py>,
+    q: PyReadonlyArray2<'py, f64>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
     unary(py, "q", &q, (4, 3), batch::rotvec_from_quat_batch)
 }
 
 /// Row-major DCMs (n, 9) = exp([rv x]) of rotation vectors (n, 3), rad.
 #[pyfunction]
-fn dcm_from_rotvec<'py>(py: Python<'py>, rv: PyReadonlyArray2<'py, f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+fn dcm_from_rotvec<'py>(
+    py: Python<'py>,
+    rv: PyReadonlyArray2<'py, f64>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
     unary(py, "rv", &rv, (3, 9), batch::dcm_from_rotvec_batch)
 }
 
 /// Rotation vectors (n, 3), rad, angle <= pi, of row-major DCMs (n, 9).
 #[pyfunction]
-fn rotvec_from_dcm<'py>(py: Python<'py>, c: PyReadonlyArray2<'py, f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+fn rotvec_from_dcm<'py>(
+    py: Python<'py>,
+    c: PyReadonlyArray2<'py, f64>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
     unary(py, "c", &c, (9, 3), batch::rotvec_from_dcm_batch)
 }
 
 /// Hamilton products p (x) q, (n, 4) each.
 #[pyfunction]
-fn quat_multiply<'py>(py: Python<'py>, p: PyReadonlyArray2<'py, f64>, q: PyReadonlyArray2<'py, f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    binary(py, ("p", &p), ("q", &q), (4, 4, 4), batch::quat_multiply_batch)
+fn quat_multiply<'py>(
+    py: Python<'py>,
+    p: PyReadonlyArray2<'py, f64>,
+    q: PyReadonlyArray2<'py, f64>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    binary(
+        py,
+        ("p", &p),
+        ("q", &q),
+        (4, 4, 4),
+        batch::quat_multiply_batch,
+    )
 }
 
 /// Conjugates [q0, -q1, -q2, -q3], (n, 4).
 #[pyfunction]
-fn quat_conjugate<'py>(py: Python<'py>, q: PyReadonlyArray2<'py, f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+fn quat_conjugate<'py>(
+    py: Python<'py>,
+    q: PyReadonlyArray2<'py, f64>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
     unary(py, "q", &q, (4, 4), batch::quat_conjugate_batch)
 }
 
 /// q / |q|, (n, 4); zero norm refused.
 #[pyfunction]
-fn quat_normalize<'py>(py: Python<'py>, q: PyReadonlyArray2<'py, f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+fn quat_normalize<'py>(
+    py: Python<'py>,
+    q: PyReadonlyArray2<'py, f64>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
     unary(py, "q", &q, (4, 4), batch::quat_normalize_batch)
 }
 
 /// q (x) v (x) q*, (n, 3), of unit quaternions (n, 4) and vectors (n, 3).
 #[pyfunction]
-fn quat_rotate<'py>(py: Python<'py>, q: PyReadonlyArray2<'py, f64>, v: PyReadonlyArray2<'py, f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    binary(py, ("q", &q), ("v", &v), (4, 3, 3), batch::quat_rotate_batch)
+fn quat_rotate<'py>(
+    py: Python<'py>,
+    q: PyReadonlyArray2<'py, f64>,
+    v: PyReadonlyArray2<'py, f64>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    binary(
+        py,
+        ("q", &q),
+        ("v", &v),
+        (4, 3, 3),
+        batch::quat_rotate_batch,
+    )
 }
 
 /// Bortz rates rho_dot = omega + f_Bortz(rho, omega), (n, 3) rad/s.
 #[pyfunction]
-fn bortz_rate<'py>(py: Python<'py>, rho: PyReadonlyArray2<'py, f64>, omega: PyReadonlyArray2<'py, f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    binary(py, ("rho", &rho), ("omega", &omega), (3, 3, 3), batch::bortz_rate_batch)
+fn bortz_rate<'py>(
+    py: Python<'py>,
+    rho: PyReadonlyArray2<'py, f64>,
+    omega: PyReadonlyArray2<'py, f64>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    binary(
+        py,
+        ("rho", &rho),
+        ("omega", &omega),
+        (3, 3, 3),
+        batch::bortz_rate_batch,
+    )
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

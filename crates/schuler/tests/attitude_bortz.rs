@@ -45,7 +45,13 @@ proptest! {
 #[test]
 fn integrated_bortz_equals_quaternion_composition_under_coning() {
     let (amp, freq) = (0.2, 2.0 * PI * 5.0); // rad, rad/s
-    let omega = |t: f64| Vector3::new(-amp * freq * (freq * t).sin(), amp * freq * (freq * t).cos(), 0.0) * 0.5;
+    let omega = |t: f64| {
+        Vector3::new(
+            -amp * freq * (freq * t).sin(),
+            amp * freq * (freq * t).cos(),
+            0.0,
+        ) * 0.5
+    };
     let (dt, steps) = (1e-4, 2000); // 0.2 s: one coning period; |ρ| stays < 0.2 rad
     let mut rho = Vector3::zeros();
     let mut q = Quat::IDENTITY;
@@ -66,6 +72,8 @@ fn integrated_bortz_equals_quaternion_composition_under_coning() {
     let r_q = rotvec_from_quat(q);
     assert!((rho - r_q).amax() < 1e-8, "{rho:?} vs {r_q:?}");
     // the plain integral of ω differs by the coning drift, which is far larger
-    let plain: Vector3<f64> = (0..steps * 16).map(|k| omega((k as f64 + 0.5) * dt / 16.0) * dt / 16.0).sum();
+    let plain: Vector3<f64> = (0..steps * 16)
+        .map(|k| omega((k as f64 + 0.5) * dt / 16.0) * dt / 16.0)
+        .sum();
     assert!((plain - r_q).amax() > 1e-3);
 }

@@ -3,6 +3,8 @@
 //! (`c · v = q ⊗ v ⊗ q*`, `Rz Ry Rx`, `q ⊗ q* = 1`), not stored outputs. Tolerances: 1e-12 on
 //! dimensionless DCM / quaternion elements and on angles in rad.
 
+#![allow(clippy::needless_range_loop)] // index loops compare batch row i with single item i
+
 use std::f64::consts::{FRAC_PI_2, PI};
 
 use nalgebra::{Matrix3, Vector3};
@@ -15,7 +17,9 @@ const TOL: f64 = 1e-12;
 fn quat() -> impl Strategy<Value = Quat> {
     // uniform-ish on S³ by normalizing a box sample; both signs of q0 occur
     prop::array::uniform4(-1.0f64..1.0)
-        .prop_filter("norm bounded away from 0", |a| a.iter().map(|x| x * x).sum::<f64>() > 0.01)
+        .prop_filter("norm bounded away from 0", |a| {
+            a.iter().map(|x| x * x).sum::<f64>() > 0.01
+        })
         .prop_map(|a| Quat::from_array(a).normalize().unwrap())
 }
 
@@ -25,11 +29,16 @@ fn vec3(r: f64) -> impl Strategy<Value = Vector3<f64>> {
 
 /// Rotation vectors with angle in [0, π − 1e-6] (the canonical range of the logarithm).
 fn rotvec() -> impl Strategy<Value = Vector3<f64>> {
-    (vec3(1.0).prop_filter("axis", |v| v.norm() > 1e-3), 0.0..(PI - 1e-6)).prop_map(|(u, a)| u.normalize() * a)
+    (
+        vec3(1.0).prop_filter("axis", |v| v.norm() > 1e-3),
+        0.0..(PI - 1e-6),
+    )
+        .prop_map(|(u, a)| u.normalize() * a)
 }
 
 fn euler() -> impl Strategy<Value = Euler> {
-    (-PI..PI, -(FRAC_PI_2 - 1e-3)..(FRAC_PI_2 - 1e-3), -PI..PI).prop_map(|(roll, pitch, yaw)| Euler { roll, pitch, yaw })
+    (-PI..PI, -(FRAC_PI_2 - 1e-3)..(FRAC_PI_2 - 1e-3), -PI..PI)
+        .prop_map(|(roll, pitch, yaw)| Euler { roll, pitch, yaw })
 }
 
 fn same_rotation(a: Quat, b: Quat) -> f64 {
@@ -210,11 +219,18 @@ fn hard_angles_both_sides_of_thresholds() {
         let q = quat_from_rotvec(&rv);
         // closed forms: q = [cos(a/2), u sin(a/2)]
         assert!((q.q0 - (0.5 * a).cos()).abs() < 4.5e-16, "a = {a}"); // 2 ulp of 1
-        assert!((q.vector() - u * (0.5 * a).sin()).amax() < 4.5e-16, "a = {a}");
+        assert!(
+            (q.vector() - u * (0.5 * a).sin()).amax() < 4.5e-16,
+            "a = {a}"
+        );
         let c = dcm_from_rotvec(&rv);
         assert!((c - dcm_from_quat(q)).amax() < 5e-16, "a = {a}");
         for back in [rotvec_from_quat(q), rotvec_from_dcm(&c)] {
-            let err = (back - rv).amax().min(if a == PI { (back + rv).amax() } else { f64::MAX });
+            let err = (back - rv).amax().min(if a == PI {
+                (back + rv).amax()
+            } else {
+                f64::MAX
+            });
             assert!(err < 1e-15 * a.max(1.0), "a = {a}: {back:?}");
         }
         // negative-scalar twin: same rotation, same logarithm (angle ≤ π)
@@ -235,6 +251,8 @@ fn unit_tolerance_boundary_in_batch() {
     let mut c = Matrix3::<f64>::identity();
     c[(0, 1)] = 1.1e-6;
     let flat: Vec<f64> = (0..9).map(|k| c[(k / 3, k % 3)]).collect();
-    let e = quat_from_dcm_batch(&flat, &mut [0.0; 4]).unwrap_err().to_string();
+    let e = quat_from_dcm_batch(&flat, &mut [0.0; 4])
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("`c`") && e.contains("rotation matrix"), "{e}");
 }

@@ -1,7 +1,7 @@
 //! Batched forms of every conversion over flat row-major slices: `n × 3` (vectors), `n × 4`
 //! (scalar-first quaternions), `n × 9` (3×3 DCMs, row-major: `[c11, c12, c13, c21, …]`), and `n`
 //! (one Euler angle per slice). Each function validates its input (length, finite values, unit
-//! quaternions within [`UNIT_TOLERANCE`], rotation matrices via [`check_dcm`]) and writes into
+//! quaternions within [`UNIT_TOLERANCE`](super::UNIT_TOLERANCE), rotation matrices via [`check_dcm`]) and writes into
 //! `out`, allocating nothing per item. On error `out` may be partly written.
 //!
 //! nalgebra matrices are column-major: rows are read with `Matrix3::from_row_slice` and written
@@ -14,8 +14,6 @@ use super::dcm::{check_dcm, dcm_from_quat, quat_from_dcm};
 use super::euler::{dcm_from_euler, euler_from_dcm, quat_from_euler, Euler};
 use super::quaternion::{quat_multiply, Quat};
 use super::rotvec::{dcm_from_rotvec, quat_from_rotvec, rotvec_from_dcm, rotvec_from_quat};
-#[allow(unused_imports)]
-use super::UNIT_TOLERANCE;
 use crate::error::{check_finite, check_rows};
 use crate::{Error, Result};
 
@@ -40,8 +38,12 @@ fn same_rows(arg: &'static str, n: usize, got: usize, width: usize) -> Result<()
 
 fn output_len(out: &[f64], n: usize, width: usize) -> Result<()> {
     same_rows("out", n, out.len() / width, width)?;
-    if out.len() % width != 0 {
-        return Err(Error::Shape { arg: "out", expected: format!("length {}", n * width), got: format!("length {}", out.len()) });
+    if !out.len().is_multiple_of(width) {
+        return Err(Error::Shape {
+            arg: "out",
+            expected: format!("length {}", n * width),
+            got: format!("length {}", out.len()),
+        });
     }
     Ok(())
 }
@@ -49,7 +51,10 @@ fn output_len(out: &[f64], n: usize, width: usize) -> Result<()> {
 /// Prefixes a per-item error with its row index.
 fn at_row(i: usize, e: Error) -> Error {
     match e {
-        Error::OutOfRange { arg, message } => Error::OutOfRange { arg, message: format!("row {i}: {message}") },
+        Error::OutOfRange { arg, message } => Error::OutOfRange {
+            arg,
+            message: format!("row {i}: {message}"),
+        },
         other => other,
     }
 }
@@ -106,41 +111,87 @@ fn euler_outputs(n: usize, roll: &[f64], pitch: &[f64], yaw: &[f64]) -> Result<(
 
 /// `c_nb = Rz(yaw) Ry(pitch) Rx(roll)` for each of `n` angle triples (rad, slices of length n);
 /// `out` is n × 9 row-major (`v_n = c_nb · v_b`).
-pub fn dcm_from_euler_batch(roll: &[f64], pitch: &[f64], yaw: &[f64], out: &mut [f64]) -> Result<()> {
+pub fn dcm_from_euler_batch(
+    roll: &[f64],
+    pitch: &[f64],
+    yaw: &[f64],
+    out: &mut [f64],
+) -> Result<()> {
     let n = euler_rows(roll, pitch, yaw)?;
     output_len(out, n, 9)?;
     for (i, o) in out.chunks_exact_mut(9).enumerate() {
-        write_dcm(o, &dcm_from_euler(&Euler { roll: roll[i], pitch: pitch[i], yaw: yaw[i] }));
+        write_dcm(
+            o,
+            &dcm_from_euler(&Euler {
+                roll: roll[i],
+                pitch: pitch[i],
+                yaw: yaw[i],
+            }),
+        );
     }
     Ok(())
 }
 
 /// `q_nb` (n × 4, scalar first, `q0 ≥ 0`) of n Z-Y-X angle triples (rad).
-pub fn quat_from_euler_batch(roll: &[f64], pitch: &[f64], yaw: &[f64], out: &mut [f64]) -> Result<()> {
+pub fn quat_from_euler_batch(
+    roll: &[f64],
+    pitch: &[f64],
+    yaw: &[f64],
+    out: &mut [f64],
+) -> Result<()> {
     let n = euler_rows(roll, pitch, yaw)?;
     output_len(out, n, 4)?;
     for (i, o) in out.chunks_exact_mut(4).enumerate() {
-        write_quat(o, quat_from_euler(&Euler { roll: roll[i], pitch: pitch[i], yaw: yaw[i] }));
+        write_quat(
+            o,
+            quat_from_euler(&Euler {
+                roll: roll[i],
+                pitch: pitch[i],
+                yaw: yaw[i],
+            }),
+        );
     }
     Ok(())
 }
 
 /// Z-Y-X Euler angles (rad, three slices of length n) of n row-major DCMs `c_nb` (n × 9).
-pub fn euler_from_dcm_batch(c_nb: &[f64], roll: &mut [f64], pitch: &mut [f64], yaw: &mut [f64]) -> Result<()> {
+pub fn euler_from_dcm_batch(
+    c_nb: &[f64],
+    roll: &mut [f64],
+    pitch: &mut [f64],
+    yaw: &mut [f64],
+) -> Result<()> {
     let n = input_rows("c_nb", c_nb, 9)?;
     euler_outputs(n, roll, pitch, yaw)?;
     for (i, s) in c_nb.chunks_exact(9).enumerate() {
-        write_euler(i, euler_from_dcm(&read_dcm("c_nb", i, s)?), roll, pitch, yaw);
+        write_euler(
+            i,
+            euler_from_dcm(&read_dcm("c_nb", i, s)?),
+            roll,
+            pitch,
+            yaw,
+        );
     }
     Ok(())
 }
 
 /// Z-Y-X Euler angles (rad) of n unit quaternions `q_nb` (n × 4, scalar first).
-pub fn euler_from_quat_batch(q: &[f64], roll: &mut [f64], pitch: &mut [f64], yaw: &mut [f64]) -> Result<()> {
+pub fn euler_from_quat_batch(
+    q: &[f64],
+    roll: &mut [f64],
+    pitch: &mut [f64],
+    yaw: &mut [f64],
+) -> Result<()> {
     let n = input_rows("q", q, 4)?;
     euler_outputs(n, roll, pitch, yaw)?;
     for (i, s) in q.chunks_exact(4).enumerate() {
-        write_euler(i, euler_from_dcm(&dcm_from_quat(read_unit_quat("q", i, s)?)), roll, pitch, yaw);
+        write_euler(
+            i,
+            euler_from_dcm(&dcm_from_quat(read_unit_quat("q", i, s)?)),
+            roll,
+            pitch,
+            yaw,
+        );
     }
     Ok(())
 }
@@ -210,7 +261,11 @@ pub fn quat_multiply_batch(p: &[f64], q: &[f64], out: &mut [f64]) -> Result<()> 
     let n = input_rows("p", p, 4)?;
     same_rows("q", n, input_rows("q", q, 4)?, 4)?;
     output_len(out, n, 4)?;
-    for ((a, b), o) in p.chunks_exact(4).zip(q.chunks_exact(4)).zip(out.chunks_exact_mut(4)) {
+    for ((a, b), o) in p
+        .chunks_exact(4)
+        .zip(q.chunks_exact(4))
+        .zip(out.chunks_exact_mut(4))
+    {
         write_quat(o, quat_multiply(read_quat(a), read_quat(b)));
     }
     Ok(())
@@ -231,7 +286,12 @@ pub fn quat_normalize_batch(q: &[f64], out: &mut [f64]) -> Result<()> {
     let n = input_rows("q", q, 4)?;
     output_len(out, n, 4)?;
     for (i, (s, o)) in q.chunks_exact(4).zip(out.chunks_exact_mut(4)).enumerate() {
-        write_quat(o, read_quat(s).normalize_named("q").map_err(|e| at_row(i, e))?);
+        write_quat(
+            o,
+            read_quat(s)
+                .normalize_named("q")
+                .map_err(|e| at_row(i, e))?,
+        );
     }
     Ok(())
 }
@@ -242,8 +302,16 @@ pub fn quat_rotate_batch(q: &[f64], v: &[f64], out: &mut [f64]) -> Result<()> {
     let n = input_rows("q", q, 4)?;
     same_rows("v", n, input_rows("v", v, 3)?, 3)?;
     output_len(out, n, 3)?;
-    for (i, ((a, b), o)) in q.chunks_exact(4).zip(v.chunks_exact(3)).zip(out.chunks_exact_mut(3)).enumerate() {
-        write_vec(o, &read_unit_quat("q", i, a)?.rotate(&Vector3::from_column_slice(b)));
+    for (i, ((a, b), o)) in q
+        .chunks_exact(4)
+        .zip(v.chunks_exact(3))
+        .zip(out.chunks_exact_mut(3))
+        .enumerate()
+    {
+        write_vec(
+            o,
+            &read_unit_quat("q", i, a)?.rotate(&Vector3::from_column_slice(b)),
+        );
     }
     Ok(())
 }
@@ -254,8 +322,17 @@ pub fn bortz_rate_batch(rho: &[f64], omega: &[f64], out: &mut [f64]) -> Result<(
     let n = input_rows("rho", rho, 3)?;
     same_rows("omega", n, input_rows("omega", omega, 3)?, 3)?;
     output_len(out, n, 3)?;
-    for (i, ((a, b), o)) in rho.chunks_exact(3).zip(omega.chunks_exact(3)).zip(out.chunks_exact_mut(3)).enumerate() {
-        let r = bortz_rate(&Vector3::from_column_slice(a), &Vector3::from_column_slice(b)).map_err(|e| at_row(i, e))?;
+    for (i, ((a, b), o)) in rho
+        .chunks_exact(3)
+        .zip(omega.chunks_exact(3))
+        .zip(out.chunks_exact_mut(3))
+        .enumerate()
+    {
+        let r = bortz_rate(
+            &Vector3::from_column_slice(a),
+            &Vector3::from_column_slice(b),
+        )
+        .map_err(|e| at_row(i, e))?;
         write_vec(o, &r);
     }
     Ok(())
@@ -268,7 +345,11 @@ mod tests {
     /// A non-symmetric DCM must come out row-major, not transposed (nalgebra is column-major).
     #[test]
     fn row_major_layout_is_kept() {
-        let e = Euler { roll: 0.1, pitch: 0.2, yaw: 1.3 };
+        let e = Euler {
+            roll: 0.1,
+            pitch: 0.2,
+            yaw: 1.3,
+        };
         let c = dcm_from_euler(&e);
         let mut out = [0.0; 9];
         dcm_from_euler_batch(&[e.roll], &[e.pitch], &[e.yaw], &mut out).unwrap();
@@ -287,19 +368,33 @@ mod tests {
     fn errors_name_argument_and_row() {
         let mut out = [0.0; 8];
         let q = [1.0, 0.0, 0.0, 0.0, 1.1, 0.0, 0.0, 0.0];
-        let e = dcm_from_quat_batch(&q, &mut [0.0; 18]).unwrap_err().to_string();
+        let e = dcm_from_quat_batch(&q, &mut [0.0; 18])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("`q`") && e.contains("row 1"), "{e}");
-        let e = quat_normalize_batch(&[0.0; 8], &mut out).unwrap_err().to_string();
+        let e = quat_normalize_batch(&[0.0; 8], &mut out)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("row 0"), "{e}");
-        let e = quat_multiply_batch(&q, &q[..4], &mut out).unwrap_err().to_string();
+        let e = quat_multiply_batch(&q, &q[..4], &mut out)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("`q`"), "{e}");
-        let e = quat_from_rotvec_batch(&[0.0, f64::NAN, 0.0], &mut [0.0; 4]).unwrap_err().to_string();
+        let e = quat_from_rotvec_batch(&[0.0, f64::NAN, 0.0], &mut [0.0; 4])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("`rv`") && e.contains("finite"), "{e}");
-        let e = rotvec_from_dcm_batch(&[1.0; 8], &mut [0.0; 3]).unwrap_err().to_string();
+        let e = rotvec_from_dcm_batch(&[1.0; 8], &mut [0.0; 3])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("`c`") && e.contains("multiple of 9"), "{e}");
-        let e = dcm_from_euler_batch(&[0.0], &[0.0, 1.0], &[0.0], &mut [0.0; 9]).unwrap_err().to_string();
+        let e = dcm_from_euler_batch(&[0.0], &[0.0, 1.0], &[0.0], &mut [0.0; 9])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("`pitch`"), "{e}");
-        let e = bortz_rate_batch(&[7.0, 0.0, 0.0], &[0.0; 3], &mut [0.0; 3]).unwrap_err().to_string();
+        let e = bortz_rate_batch(&[7.0, 0.0, 0.0], &[0.0; 3], &mut [0.0; 3])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("`rho`") && e.contains("row 0"), "{e}");
         assert!(quat_from_rotvec_batch(&[0.0; 3], &mut [0.0; 5]).is_err());
     }

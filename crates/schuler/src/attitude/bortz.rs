@@ -33,7 +33,9 @@ pub const BORTZ_SERIES_BELOW: f64 = 0.1;
 pub fn bortz_coefficient(x: f64) -> f64 {
     if x < BORTZ_SERIES_BELOW {
         let x2 = x * x;
-        1.0 / 12.0 + x2 * (1.0 / 720.0 + x2 * (1.0 / 30240.0 + x2 * (1.0 / 1_209_600.0 + x2 / 47_900_160.0)))
+        1.0 / 12.0
+            + x2 * (1.0 / 720.0
+                + x2 * (1.0 / 30240.0 + x2 * (1.0 / 1_209_600.0 + x2 / 47_900_160.0)))
     } else {
         let h = 0.5 * x;
         (1.0 - h * h.cos() / h.sin()) / (x * x)
@@ -47,7 +49,9 @@ fn check_rho(rho: &Vector3<f64>) -> Result<f64> {
     } else {
         Err(Error::OutOfRange {
             arg: "rho",
-            message: format!("the Bortz equation is singular at |rho| = 2 pi; need |rho| < 2 pi rad, got {x}"),
+            message: format!(
+                "the Bortz equation is singular at |rho| = 2 pi; need |rho| < 2 pi rad, got {x}"
+            ),
         })
     }
 }
@@ -77,7 +81,10 @@ mod tests {
 
     /// ρ(t + h) = log(exp(ρ) ⊗ exp(ω h)), continued on the branch nearest ρ (so |ρ| > π works).
     fn compose(rho: &Vector3<f64>, omega: &Vector3<f64>, h: f64) -> Vector3<f64> {
-        let r = rotvec_from_quat(quat_multiply(quat_from_rotvec(rho), quat_from_rotvec(&(omega * h))));
+        let r = rotvec_from_quat(quat_multiply(
+            quat_from_rotvec(rho),
+            quat_from_rotvec(&(omega * h)),
+        ));
         let a = r.norm();
         if rho.norm() > PI && a > 0.0 {
             r * (1.0 - 2.0 * PI / a) // the equivalent vector of angle 2π − a about −r
@@ -96,7 +103,11 @@ mod tests {
     #[test]
     fn rate_matches_numerical_differentiation_of_composition() {
         let omega = Vector3::new(0.3, -0.5, 0.8);
-        let axes = [Vector3::new(1.0, 0.0, 0.0), Vector3::new(0.6, 0.0, 0.8), Vector3::new(-2.0, 1.0, 2.0) / 3.0];
+        let axes = [
+            Vector3::new(1.0, 0.0, 0.0),
+            Vector3::new(0.6, 0.0, 0.8),
+            Vector3::new(-2.0, 1.0, 2.0) / 3.0,
+        ];
         let norms = [
             1e-9,
             1e-5,
@@ -124,7 +135,10 @@ mod tests {
     fn zero_rho_gives_omega() {
         let omega = Vector3::new(0.3, -0.5, 0.8);
         assert_eq!(bortz_rate(&Vector3::zeros(), &omega).unwrap(), omega);
-        assert_eq!(bortz_noncommutative(&Vector3::zeros(), &omega).unwrap(), Vector3::zeros());
+        assert_eq!(
+            bortz_noncommutative(&Vector3::zeros(), &omega).unwrap(),
+            Vector3::zeros()
+        );
     }
 
     #[test]
@@ -146,6 +160,9 @@ mod tests {
         assert!(bortz_rate(&Vector3::new(2.0 * PI, 0.0, 0.0), &omega).is_err());
         assert!(bortz_rate(&Vector3::new(f64::NAN, 0.0, 0.0), &omega).is_err());
         let near = bortz_rate(&Vector3::new(2.0 * PI - 1e-6, 0.0, 0.0), &omega).unwrap();
-        assert!(near.norm() > 1e5, "c(|ρ|) grows like 1/(2π (2π − |ρ|)) near 2π");
+        assert!(
+            near.norm() > 1e5,
+            "c(|ρ|) grows like 1/(2π (2π − |ρ|)) near 2π"
+        );
     }
 }

@@ -48,19 +48,39 @@ pub fn quat_from_dcm(c: &Matrix3<f64>) -> Quat {
     let q = if tr >= c11 && tr >= c22 && tr >= c33 {
         let f = (1.0 + tr).max(0.0).sqrt(); // 2|q0|
         let d = 0.5 / f;
-        Quat::new(0.5 * f, (c[(2, 1)] - c[(1, 2)]) * d, (c[(0, 2)] - c[(2, 0)]) * d, (c[(1, 0)] - c[(0, 1)]) * d)
+        Quat::new(
+            0.5 * f,
+            (c[(2, 1)] - c[(1, 2)]) * d,
+            (c[(0, 2)] - c[(2, 0)]) * d,
+            (c[(1, 0)] - c[(0, 1)]) * d,
+        )
     } else if c11 >= c22 && c11 >= c33 {
         let f = (1.0 + c11 - c22 - c33).max(0.0).sqrt(); // 2|q1|
         let d = 0.5 / f;
-        Quat::new((c[(2, 1)] - c[(1, 2)]) * d, 0.5 * f, (c[(0, 1)] + c[(1, 0)]) * d, (c[(0, 2)] + c[(2, 0)]) * d)
+        Quat::new(
+            (c[(2, 1)] - c[(1, 2)]) * d,
+            0.5 * f,
+            (c[(0, 1)] + c[(1, 0)]) * d,
+            (c[(0, 2)] + c[(2, 0)]) * d,
+        )
     } else if c22 >= c33 {
         let f = (1.0 - c11 + c22 - c33).max(0.0).sqrt(); // 2|q2|
         let d = 0.5 / f;
-        Quat::new((c[(0, 2)] - c[(2, 0)]) * d, (c[(0, 1)] + c[(1, 0)]) * d, 0.5 * f, (c[(1, 2)] + c[(2, 1)]) * d)
+        Quat::new(
+            (c[(0, 2)] - c[(2, 0)]) * d,
+            (c[(0, 1)] + c[(1, 0)]) * d,
+            0.5 * f,
+            (c[(1, 2)] + c[(2, 1)]) * d,
+        )
     } else {
         let f = (1.0 - c11 - c22 + c33).max(0.0).sqrt(); // 2|q3|
         let d = 0.5 / f;
-        Quat::new((c[(1, 0)] - c[(0, 1)]) * d, (c[(0, 2)] + c[(2, 0)]) * d, (c[(1, 2)] + c[(2, 1)]) * d, 0.5 * f)
+        Quat::new(
+            (c[(1, 0)] - c[(0, 1)]) * d,
+            (c[(0, 2)] + c[(2, 0)]) * d,
+            (c[(1, 2)] + c[(2, 1)]) * d,
+            0.5 * f,
+        )
     };
     let q = q.canonical();
     let n = q.norm();
@@ -71,17 +91,21 @@ pub fn quat_from_dcm(c: &Matrix3<f64>) -> Quat {
 /// `det c < 0` (a reflection), naming `arg`. NaN/inf fail the test too.
 pub fn check_dcm(arg: &'static str, c: &Matrix3<f64>) -> Result<()> {
     let err = (c.transpose() * c - Matrix3::identity()).amax();
-    if !(err <= UNIT_TOLERANCE) {
+    if err.is_nan() || err > UNIT_TOLERANCE {
         return Err(Error::OutOfRange {
             arg,
-            message: format!("a rotation matrix is required (max |c^T c - I| <= {UNIT_TOLERANCE}), got {err:e}"),
+            message: format!(
+                "a rotation matrix is required (max |c^T c - I| <= {UNIT_TOLERANCE}), got {err:e}"
+            ),
         });
     }
     let det = c.determinant();
     if det < 0.0 {
         return Err(Error::OutOfRange {
             arg,
-            message: format!("a rotation matrix is required (det = +1), got a reflection with det = {det}"),
+            message: format!(
+                "a rotation matrix is required (det = +1), got a reflection with det = {det}"
+            ),
         });
     }
     Ok(())
@@ -103,7 +127,8 @@ mod tests {
     /// Seed Eq. 3.41 as printed: `(2q0² − 1) I + 2 q qᵀ − 2 q0 [q×]`.
     fn seed_3_41(q: Quat) -> Matrix3<f64> {
         let v = q.vector();
-        Matrix3::identity() * (2.0 * q.q0 * q.q0 - 1.0) + v * v.transpose() * 2.0 - skew(&v) * (2.0 * q.q0)
+        Matrix3::identity() * (2.0 * q.q0 * q.q0 - 1.0) + v * v.transpose() * 2.0
+            - skew(&v) * (2.0 * q.q0)
     }
 
     /// Seed Eq. 3.42 as printed (element by element).
@@ -126,7 +151,9 @@ mod tests {
     /// Independent oracle: column j of c_nb is q ⊗ e_j ⊗ q* (the defining sandwich product).
     fn sandwich_dcm(q: Quat) -> Matrix3<f64> {
         let cols: Vec<Vector3<f64>> = (0..3)
-            .map(|j| (q * Quat::from_scalar_vector(0.0, &Vector3::ith(j, 1.0)) * q.conjugate()).vector())
+            .map(|j| {
+                (q * Quat::from_scalar_vector(0.0, &Vector3::ith(j, 1.0)) * q.conjugate()).vector()
+            })
             .collect();
         Matrix3::from_columns(&cols)
     }
@@ -141,8 +168,14 @@ mod tests {
     fn seed_eq_3_41_is_the_transpose() {
         let q = sample();
         let printed = seed_3_41(q);
-        assert!((printed - dcm_from_quat(q).transpose()).amax() < 1e-15, "3.41 is inertial→body");
-        assert!((printed - dcm_from_quat(q)).amax() > 0.1, "3.41 is not body→inertial");
+        assert!(
+            (printed - dcm_from_quat(q).transpose()).amax() < 1e-15,
+            "3.41 is inertial→body"
+        );
+        assert!(
+            (printed - dcm_from_quat(q)).amax() > 0.1,
+            "3.41 is not body→inertial"
+        );
     }
 
     #[test]
@@ -151,7 +184,10 @@ mod tests {
         let (printed, right) = (seed_3_42(q), seed_3_41(q));
         let Quat { q0, q1, q2, q3 } = q;
         assert!((right[(1, 2)] - (2.0 * q2 * q3 + 2.0 * q0 * q1)).abs() < 1e-15);
-        assert!((printed[(1, 2)] - right[(1, 2)]).abs() > 0.05, "printed (2,3) = 2q2² + 2q0q1 is wrong");
+        assert!(
+            (printed[(1, 2)] - right[(1, 2)]).abs() > 0.05,
+            "printed (2,3) = 2q2² + 2q0q1 is wrong"
+        );
     }
 
     #[test]
@@ -160,7 +196,10 @@ mod tests {
         let (printed, right) = (seed_3_42(q), seed_3_41(q));
         let Quat { q0, q1, q2, q3 } = q;
         assert!((right[(2, 1)] - (2.0 * q2 * q3 - 2.0 * q0 * q1)).abs() < 1e-15);
-        assert!((printed[(2, 1)] - right[(2, 1)]).abs() > 0.05, "printed (3,2) = 2q2² − 2q0q1 is wrong");
+        assert!(
+            (printed[(2, 1)] - right[(2, 1)]).abs() > 0.05,
+            "printed (3,2) = 2q2² − 2q0q1 is wrong"
+        );
         // the other seven printed elements agree with 3.41; the printed matrix is not orthogonal
         let mut diff = printed - right;
         diff[(1, 2)] = 0.0;
@@ -197,7 +236,10 @@ mod tests {
         c[(0, 1)] = 5e-7;
         assert!(check_dcm("c", &c).is_ok());
         let reflection = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, -1.0));
-        assert!(check_dcm("c_nb", &reflection).unwrap_err().to_string().contains("det"));
+        assert!(check_dcm("c_nb", &reflection)
+            .unwrap_err()
+            .to_string()
+            .contains("det"));
         let mut nan = Matrix3::identity();
         nan[(2, 2)] = f64::NAN;
         assert!(check_dcm("c", &nan).is_err());

@@ -92,7 +92,11 @@ mod tests {
 
     #[test]
     fn sequence_is_rz_ry_rx() {
-        let e = Euler { roll: 0.3, pitch: -0.7, yaw: 2.5 };
+        let e = Euler {
+            roll: 0.3,
+            pitch: -0.7,
+            yaw: 2.5,
+        };
         let explicit = rz(e.yaw) * ry(e.pitch) * rx(e.roll);
         assert!((dcm_from_euler(&e) - explicit).amax() < 1e-15);
         assert!((dcm_from_quat(quat_from_euler(&e)) - explicit).amax() < 1e-15);
@@ -104,10 +108,18 @@ mod tests {
     #[test]
     fn nose_up_pitch_turns_forward_axis_up() {
         // NED: positive pitch raises the nose, so body x gets a negative down component.
-        let c = dcm_from_euler(&Euler { roll: 0.0, pitch: 0.1, yaw: 0.0 });
+        let c = dcm_from_euler(&Euler {
+            roll: 0.0,
+            pitch: 0.1,
+            yaw: 0.0,
+        });
         assert!((c[(2, 0)] + 0.1f64.sin()).abs() < 1e-16);
         // positive yaw turns the nose from north towards east
-        let c = dcm_from_euler(&Euler { roll: 0.0, pitch: 0.0, yaw: 0.1 });
+        let c = dcm_from_euler(&Euler {
+            roll: 0.0,
+            pitch: 0.0,
+            yaw: 0.1,
+        });
         assert!(c[(1, 0)] > 0.0);
     }
 
@@ -117,7 +129,10 @@ mod tests {
             for (roll, yaw) in [(0.4, -1.1), (-2.9, 3.0), (0.0, 0.0), (1.0, 1.0)] {
                 let c = rz(yaw) * ry(pitch) * rx(roll);
                 let e = euler_from_dcm(&c);
-                assert!((dcm_from_euler(&e) - c).amax() < 1e-15, "pitch {pitch} roll {roll} yaw {yaw}: {e:?}");
+                assert!(
+                    (dcm_from_euler(&e) - c).amax() < 1e-15,
+                    "pitch {pitch} roll {roll} yaw {yaw}: {e:?}"
+                );
                 assert!(e.pitch.abs() <= FRAC_PI_2);
                 let q = quat_from_euler(&Euler { roll, pitch, yaw });
                 assert!((dcm_from_euler(&euler_from_quat(q)) - c).amax() < 1e-15);

@@ -99,7 +99,10 @@ impl<To: Frame, From: Frame> fmt::Debug for Rot<To, From> {
 
 impl<To, From> Rot<To, From> {
     fn wrap(c: Matrix3<f64>) -> Self {
-        Rot { c, frames: PhantomData }
+        Rot {
+            c,
+            frames: PhantomData,
+        }
     }
 
     /// The identity rotation (frames `To` and `From` aligned).
@@ -194,7 +197,10 @@ impl<F> Vec3<F> {
 
     /// Tags a plain vector as resolved in `F`.
     pub fn from_inner(v: Vector3<f64>) -> Self {
-        Vec3 { v, frame: PhantomData }
+        Vec3 {
+            v,
+            frame: PhantomData,
+        }
     }
 
     /// The plain components.
@@ -230,7 +236,11 @@ mod tests {
 
     #[test]
     fn chain_and_transpose() {
-        let c_nb: Rot<Ned, Body> = Rot::from_euler(&Euler { roll: 0.2, pitch: -0.1, yaw: 1.0 });
+        let c_nb: Rot<Ned, Body> = Rot::from_euler(&Euler {
+            roll: 0.2,
+            pitch: -0.1,
+            yaw: 1.0,
+        });
         let c_en: Rot<Ecef, Ned> = Rot::from_rotvec(&Vector3::new(0.3, 0.5, -0.2));
         let c_eb = c_en * c_nb;
         assert!((c_eb.dcm() - c_en.dcm() * c_nb.dcm()).amax() < 1e-15);

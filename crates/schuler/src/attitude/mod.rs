@@ -28,7 +28,9 @@ pub use dcm::{check_dcm, dcm_from_quat, quat_from_dcm};
 pub use euler::{dcm_from_euler, euler_from_dcm, euler_from_quat, quat_from_euler, Euler};
 pub use frames::{Body, Ecef, Eci, Frame, Ned, Platform, Rot, Vec3, Wander};
 pub use quaternion::{quat_multiply, quat_propagate_body, quat_propagate_rotvec, Quat};
-pub use rotvec::{dcm_from_rotvec, quat_from_rotvec, rotvec_from_dcm, rotvec_from_quat, SMALL_ANGLE_SERIES_BELOW};
+pub use rotvec::{
+    dcm_from_rotvec, quat_from_rotvec, rotvec_from_dcm, rotvec_from_quat, SMALL_ANGLE_SERIES_BELOW,
+};
 pub use skew::skew;
 
 /// Tolerance on unit length of an input quaternion (`| |q| − 1 | ≤ UNIT_TOLERANCE`, then

@@ -26,7 +26,12 @@ pub struct Quat {
 
 impl Quat {
     /// The identity rotation `[1, 0, 0, 0]`.
-    pub const IDENTITY: Quat = Quat { q0: 1.0, q1: 0.0, q2: 0.0, q3: 0.0 };
+    pub const IDENTITY: Quat = Quat {
+        q0: 1.0,
+        q1: 0.0,
+        q2: 0.0,
+        q3: 0.0,
+    };
 
     /// Builds `[q0, q1, q2, q3]` as given (no normalization).
     pub const fn new(q0: f64, q1: f64, q2: f64, q3: f64) -> Quat {
@@ -65,7 +70,12 @@ impl Quat {
 
     /// The Euclidean norm `sqrt(q0² + q1² + q2² + q3²)`.
     pub fn norm(&self) -> f64 {
-        let m = self.q0.abs().max(self.q1.abs()).max(self.q2.abs()).max(self.q3.abs());
+        let m = self
+            .q0
+            .abs()
+            .max(self.q1.abs())
+            .max(self.q2.abs())
+            .max(self.q3.abs());
         if m == 0.0 || !m.is_finite() {
             return m;
         }
@@ -80,10 +90,17 @@ impl Quat {
         if !(n.is_finite() && n > 0.0) {
             return Err(Error::OutOfRange {
                 arg,
-                message: format!("a quaternion of norm {n} cannot be normalized (need a finite, nonzero norm)"),
+                message: format!(
+                    "a quaternion of norm {n} cannot be normalized (need a finite, nonzero norm)"
+                ),
             });
         }
-        Ok(Quat::new(self.q0 / n, self.q1 / n, self.q2 / n, self.q3 / n))
+        Ok(Quat::new(
+            self.q0 / n,
+            self.q1 / n,
+            self.q2 / n,
+            self.q3 / n,
+        ))
     }
 
     /// `q / |q|`; refuses a zero-norm or non-finite quaternion (error names `q`).
@@ -96,7 +113,12 @@ impl Quat {
     pub fn unit_checked(self, arg: &'static str) -> Result<Quat> {
         let n = self.norm();
         if (n - 1.0).abs() <= UNIT_TOLERANCE {
-            Ok(Quat::new(self.q0 / n, self.q1 / n, self.q2 / n, self.q3 / n))
+            Ok(Quat::new(
+                self.q0 / n,
+                self.q1 / n,
+                self.q2 / n,
+                self.q3 / n,
+            ))
         } else {
             Err(Error::OutOfRange {
                 arg,
@@ -171,7 +193,10 @@ mod tests {
     use crate::attitude::rotvec::rotvec_from_quat;
 
     fn close(a: Quat, b: Quat, tol: f64) -> bool {
-        a.to_array().iter().zip(b.to_array()).all(|(x, y)| (x - y).abs() <= tol)
+        a.to_array()
+            .iter()
+            .zip(b.to_array())
+            .all(|(x, y)| (x - y).abs() <= tol)
     }
 
     #[test]
@@ -195,7 +220,12 @@ mod tests {
         assert!(s.q0.abs() < 1e-15);
         assert!((s.vector() - q.rotate(&v)).amax() < 1e-15);
         // 90° about z maps x to y (right-hand rule).
-        let qz = Quat::new(std::f64::consts::FRAC_1_SQRT_2, 0.0, 0.0, std::f64::consts::FRAC_1_SQRT_2);
+        let qz = Quat::new(
+            std::f64::consts::FRAC_1_SQRT_2,
+            0.0,
+            0.0,
+            std::f64::consts::FRAC_1_SQRT_2,
+        );
         assert!((qz.rotate(&Vector3::x()) - Vector3::y()).amax() < 1e-15);
     }
 
@@ -203,9 +233,13 @@ mod tests {
     fn normalize_refuses_zero_and_checks_unit() {
         assert!(Quat::new(0.0, 0.0, 0.0, 0.0).normalize().is_err());
         assert!(Quat::new(f64::NAN, 0.0, 0.0, 0.0).normalize().is_err());
-        let q = Quat::new(1.0 + 5e-7, 0.0, 0.0, 0.0).unit_checked("q").unwrap();
+        let q = Quat::new(1.0 + 5e-7, 0.0, 0.0, 0.0)
+            .unit_checked("q")
+            .unwrap();
         assert_eq!(q, Quat::IDENTITY);
-        let e = Quat::new(1.0 + 2e-6, 0.0, 0.0, 0.0).unit_checked("p").unwrap_err();
+        let e = Quat::new(1.0 + 2e-6, 0.0, 0.0, 0.0)
+            .unit_checked("p")
+            .unwrap_err();
         assert!(e.to_string().contains("`p`"), "{e}");
         // tiny and huge quaternions normalize without under/overflow
         let t = Quat::new(1e-300, 1e-300, 0.0, 0.0).normalize().unwrap();
@@ -228,14 +262,21 @@ mod tests {
             right = quat_propagate_body(right, dq);
         }
         // (only rounding moves it: |Δq|² ≠ 1 by an ulp, 100 times)
-        assert!(close(printed, Quat::IDENTITY, 1e-13), "Eq. 3.38 as printed never leaves the identity: {printed:?}");
+        assert!(
+            close(printed, Quat::IDENTITY, 1e-13),
+            "Eq. 3.38 as printed never leaves the identity: {printed:?}"
+        );
         let exact = quat_from_rotvec(&(w_b * 1.0));
         assert!(close(right, exact, 1e-14));
         // From a general attitude the printed form keeps the angle of q_{k−1} fixed.
         let q = quat_from_rotvec(&Vector3::new(0.4, 0.1, -0.9));
         let p = dq * q * dq.conjugate();
         assert!((rotvec_from_quat(p).norm() - rotvec_from_quat(q).norm()).abs() < 1e-15);
-        assert!((rotvec_from_quat(quat_propagate_body(q, dq)).norm() - rotvec_from_quat(q).norm()).abs() > 1e-4);
+        assert!(
+            (rotvec_from_quat(quat_propagate_body(q, dq)).norm() - rotvec_from_quat(q).norm())
+                .abs()
+                > 1e-4
+        );
     }
 
     /// Seed Eq. 3.39 labels the scalar `q1` (components `q1..q4`); Eqs. 3.36–3.42 label it `q0`.
@@ -257,6 +298,13 @@ mod tests {
         assert!((q.norm() - 1.0).abs() < 1e-15);
         let exact = quat_from_rotvec(&Vector3::new(10.0, -20.0, 30.0));
         // constant axis: 10_000 increments compose to the total rotation (rounding ~1e-12)
-        assert!(close(q, exact, 1e-11) || close(q, Quat::new(-exact.q0, -exact.q1, -exact.q2, -exact.q3), 1e-11));
+        assert!(
+            close(q, exact, 1e-11)
+                || close(
+                    q,
+                    Quat::new(-exact.q0, -exact.q1, -exact.q2, -exact.q3),
+                    1e-11
+                )
+        );
     }
 }

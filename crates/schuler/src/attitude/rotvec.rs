@@ -91,7 +91,10 @@ mod tests {
     /// series must meet the closed form there (both are accurate at 1e-3).
     #[test]
     fn series_meets_closed_form_at_threshold() {
-        for theta in [SMALL_ANGLE_SERIES_BELOW * (1.0 - 1e-9), SMALL_ANGLE_SERIES_BELOW * (1.0 + 1e-9)] {
+        for theta in [
+            SMALL_ANGLE_SERIES_BELOW * (1.0 - 1e-9),
+            SMALL_ANGLE_SERIES_BELOW * (1.0 + 1e-9),
+        ] {
             let closed = (0.5 * theta).sin() / theta;
             assert!((half_sinc_half(theta) - closed).abs() < 1e-16);
             let rv = Vector3::new(0.6, -0.8, 0.0) * theta;
@@ -127,7 +130,11 @@ mod tests {
             assert!((from_q - rv).amax() < 1e-15, "θ = {theta}: {from_q:?}");
             let from_c = rotvec_from_dcm(&dcm_from_rotvec(&rv));
             // at exactly π, u and −u are the same rotation
-            let err = (from_c - rv).amax().min(if theta == PI { (from_c + rv).amax() } else { f64::MAX });
+            let err = (from_c - rv).amax().min(if theta == PI {
+                (from_c + rv).amax()
+            } else {
+                f64::MAX
+            });
             assert!(err < 1e-14, "θ = {theta}: {from_c:?}");
         }
     }
