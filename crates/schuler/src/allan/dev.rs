@@ -82,7 +82,7 @@ pub(crate) fn check_dt(dt: f64) -> Result<()> {
 fn check_m(kind: Deviation, n_phase: usize, m: &[usize]) -> Result<()> {
     let max = kind.max_m(n_phase);
     if max == 0 {
-        let need = 2 * kind.order() - 1;
+        let need = if kind == Deviation::Allan { 3 } else { 4 };
         return Err(Error::Shape {
             arg: "samples",
             expected: format!("at least {need} phase points ({} rate samples)", need - 1),

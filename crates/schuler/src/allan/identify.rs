@@ -126,7 +126,8 @@ fn lstsq(a: &DMatrix<f64>, b: &DVector<f64>, cols: &[usize]) -> Option<Vec<f64>>
 /// degrees of freedom), or u_i = σ²_i (relative weighting) when `edf` is `None`. Terms with
 /// `enabled[j] == false` are held at zero. The NNLS optimum is found exactly by trying every
 /// support set (2⁵ = 32 small solves) and keeping the best one whose coefficients are all
-/// positive. `taus` in s, `adev` in the rate units `U`; returns the coefficients in SI.
+/// positive; the fit is then repeated three times with the weights taken from the fitted
+/// model instead of the observed points. `taus` in s, `adev` in the rate units `U`; returns the coefficients in SI.
 pub fn fit_noise_model(taus: &[f64], adev: &[f64], edf: Option<&[f64]>, enabled: [bool; 5]) -> Result<NoiseCoefficients> {
     check_curve(taus, adev)?;
     if let Some(e) = edf {
@@ -138,14 +139,31 @@ pub fn fit_noise_model(taus: &[f64], adev: &[f64], edf: Option<&[f64]>, enabled:
             return Err(Error::OutOfRange { arg: "edf", message: format!("must be > 0, got {bad}") });
         }
     }
+    let mut c = nnls_exhaustive(taus, adev, edf, enabled, None);
+    // Weights from the observed σ² favour low points (a downward bias); refit with weights
+    // from the model curve, which does not depend on each point's own scatter.
+    for _ in 0..3 {
+        let model: Vec<f64> = taus.iter().map(|&t| (0..5).map(|j| c[j] * t.powi(TERM_EXPONENTS[j])).sum()).collect();
+        if model.iter().any(|&v| !(v > 0.0)) {
+            break;
+        }
+        c = nnls_exhaustive(taus, adev, edf, enabled, Some(&model));
+    }
+    Ok(NoiseCoefficients::from_variance_weights(c))
+}
+
+/// Exact NNLS over all support sets; `model` (σ² per tau) sets the weights if given, else the
+/// observed σ² does. Returns the variance weights c_j of σ² = Σ c_j τ^{p_j}.
+fn nnls_exhaustive(taus: &[f64], adev: &[f64], edf: Option<&[f64]>, enabled: [bool; 5], model: Option<&[f64]>) -> [f64; 5] {
     let n = taus.len();
     let mut a = DMatrix::zeros(n, 5);
     let mut b = DVector::zeros(n);
     for i in 0..n {
         let var = adev[i] * adev[i];
+        let scale = model.map_or(var, |m| m[i]);
         let u = match edf {
-            Some(e) => var * (2.0 / e[i]).sqrt(),
-            None => var,
+            Some(e) => scale * (2.0 / e[i]).sqrt(),
+            None => scale,
         };
         b[i] = var / u;
         for j in 0..5 {
@@ -171,7 +189,7 @@ pub fn fit_noise_model(taus: &[f64], adev: &[f64], edf: Option<&[f64]>, enabled:
             best = (c, resid);
         }
     }
-    Ok(NoiseCoefficients::from_variance_weights(best.0))
+    best.0
 }
 
 /// Slope-line method: each coefficient is read off the straight line of its slope drawn
