@@ -50,8 +50,12 @@ def test_gravity_n_matches_geographiclib_per_component() -> None:
     d = geographiclib()
     g = gravity_n(d["lat_rad"], d["h"])
     assert g.shape == (len(d["h"]), 3)
-    assert np.max(np.abs(g[:, 0] - d["gn"])) <= 1e-9
-    assert np.max(np.abs(g[:, 2] - d["gd"])) <= 1e-9
+    near = d["h"] >= -1e5  # the -1 km..100 km grid and random points; the rest are deep points
+    assert near.sum() == 290
+    assert np.max(np.abs(g[near, 0] - d["gn"][near])) <= 1e-9
+    assert np.max(np.abs(g[near, 2] - d["gd"][near])) <= 1e-9
+    deep = ~near
+    assert np.max(np.abs(g[deep, 2] / d["gd"][deep] - 1)) <= 1e-12
     assert np.all(g[:, 1] == 0.0)
 
 
@@ -60,7 +64,9 @@ def test_normal_gravitation_and_somigliana_match_geographiclib() -> None:
     r = np.stack([d["x"], d["y"], d["z"]], axis=-1)
     gam = normal_gravitation_e(r)
     ref = np.stack([d["gx"], d["gy"], d["gz"]], axis=-1)
-    assert np.max(np.abs(gam - ref)) <= 1e-9
+    near = d["h"] >= -1e5
+    assert np.max(np.abs(gam - ref)[near]) <= 1e-9
+    assert np.max(np.abs(gam - ref)[~near] / np.abs(ref[~near]).max(axis=1, keepdims=True)) <= 1e-12
     assert np.max(np.abs(normal_gravity_surface(d["lat_rad"]) - d["gs"])) <= 1e-12
 
 

@@ -49,6 +49,10 @@ int main() {
   const std::vector<double> hs = {-1000, 0, 1000, 10000, 50000, 100000};
   for (double lat : lats)
     for (double h : hs) row(lat, h);
+  // Deep points (analytic continuation below the ellipsoid, E/u up to ~0.6): exercise the
+  // closed-form branch of q(u), q'(u) that is used for (E/u)^2 >= 0.1.
+  for (double lat : {-90.0, -40.0, 0.0, 20.0, 67.0, 90.0})
+    for (double h : {-3e6, -5e6, -5.7e6}) row(lat, h);
   std::mt19937_64 rng(20240611);
   std::uniform_real_distribution<double> ulat(-90.0, 90.0), uh(-1000.0, 100000.0);
   for (int i = 0; i < 200; ++i) {

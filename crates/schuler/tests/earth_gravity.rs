@@ -43,31 +43,40 @@ fn mpmath_constants() -> HashMap<String, f64> {
 
 /// ECEF of (lat, lon = 0, h): written here so the tests do not depend on `earth::geodetic`.
 fn ecef_lon0(lat: f64, h: f64) -> [f64; 3] {
-    let e2 = Ellipsoid_e2();
+    let e2 = wgs84_e2();
     let (s, c) = lat.sin_cos();
     let n = WGS84_A / (1.0 - e2 * s * s).sqrt();
     [(n + h) * c, 0.0, (n * (1.0 - e2) + h) * s]
 }
 
-#[allow(non_snake_case)]
-fn Ellipsoid_e2() -> f64 {
+fn wgs84_e2() -> f64 {
     schuler::earth::Ellipsoid::WGS84.e2()
 }
 
 /// |γ − GeographicLib| ≤ 1e-9 m/s² per NED component on the grid (15 latitudes including both
-/// poles, ±1e-7°, the equator × h ∈ {−1, 0, 1, 10, 50, 100} km) and 200 random points.
+/// poles, ±1e-7°, the equator × h ∈ {−1, 0, 1, 10, 50, 100} km) and 200 random points
+/// (−1 km ≤ h ≤ 100 km); relative 1e-12 at 18 deep points (h down to −5700 km).
 #[test]
 fn normal_gravity_matches_geographiclib_to_1e_9() {
     let ng = NormalGravity::wgs84();
     let (mut max_n, mut max_d, mut max_u) = (0.0_f64, 0.0_f64, 0.0_f64);
+    let mut max_deep = 0.0_f64;
     for row in csv_rows("gravity_normal_geographiclib.csv") {
         let (g, u) = ng.gravity_n_and_potential(row["lat_rad"], row["h"]).unwrap();
+        if row["h"] < -1e5 {
+            // Deep points (closed-form branch, (E/u)² ≥ 0.1; |γ| up to ~500 m/s²): relative.
+            let scale = row["gd"].abs().max(row["gn"].abs());
+            max_deep = max_deep.max((g[0] - row["gn"]).abs().max((g[2] - row["gd"]).abs()) / scale);
+            max_deep = max_deep.max(((u - row["u"]) / row["u"]).abs());
+            continue;
+        }
         max_n = max_n.max((g[0] - row["gn"]).abs());
         max_d = max_d.max((g[2] - row["gd"]).abs());
         max_u = max_u.max((u - row["u"]).abs());
         assert_eq!(g[1], 0.0);
     }
-    println!("max |dgamma_north| = {max_n:e}, |dgamma_down| = {max_d:e} m/s^2, |dU| = {max_u:e} m^2/s^2");
+    println!("max |dgamma_north| = {max_n:e}, |dgamma_down| = {max_d:e} m/s^2, |dU| = {max_u:e} m^2/s^2; deep relative {max_deep:e}");
+    assert!(max_deep <= 1e-12, "deep {max_deep:e}");
     assert!(max_n <= 1e-9, "north {max_n:e}");
     assert!(max_d <= 1e-9, "down {max_d:e}");
     // U ≈ 6.3e7 m²/s²: 1e-7 is ~10 ulp.
@@ -82,12 +91,14 @@ fn normal_gravitation_and_surface_match_geographiclib() {
     let (mut max_g, mut max_s) = (0.0_f64, 0.0_f64);
     for row in csv_rows("gravity_normal_geographiclib.csv") {
         let g = ng.gravitation_e(&[row["x"], row["y"], row["z"]]).unwrap();
+        // Absolute 1e-9 m/s² down to −1 km; relative 1e-12 for the deep (|γ| ≫ 10) points.
+        let scale = if row["h"] < -1e5 { 1e-3 * row["gz"].abs().max(row["gx"].abs()) } else { 1.0 };
         for (gi, key) in g.iter().zip(["gx", "gy", "gz"]) {
-            max_g = max_g.max((gi - row[key]).abs());
+            max_g = max_g.max((gi - row[key]).abs() / scale);
         }
         max_s = max_s.max((ng.surface_gravity(row["lat_rad"]).unwrap() - row["gs"]).abs());
     }
-    println!("max |dGamma_e| = {max_g:e}, |dgamma_surface| = {max_s:e} m/s^2");
+    println!("max |dGamma_e| = {max_g:e} (deep points: relative x 1e3), |dgamma_surface| = {max_s:e} m/s^2");
     assert!(max_g <= 1e-9, "{max_g:e}");
     assert!(max_s <= 1e-12, "{max_s:e}");
 }
@@ -109,15 +120,15 @@ fn derived_constants_match_tr8350_and_mpmath() {
     assert!(rel(ng.u0(), mp["u0"]) < 1e-15, "{}", ng.u0());
 
     // TR8350.2 printed values: half a unit of the last printed digit...
-    assert!((ng.gamma_e() - 9.780_325_3359).abs() <= 0.5e-10, "gamma_e {}", ng.gamma_e());
+    assert!((ng.gamma_e() - 9.780_325_335_9).abs() <= 0.5e-10, "gamma_e {}", ng.gamma_e());
     assert!((ng.m() - 0.003_449_786_506_84).abs() <= 0.5e-14, "m {}", ng.m());
-    assert!((ng.u0() - 62_636_851.7146).abs() <= 0.5e-4, "U0 {}", ng.u0());
+    assert!((ng.u0() - 62_636_851.714_6).abs() <= 0.5e-4, "U0 {}", ng.u0());
     assert!((-ng.j2() / 5f64.sqrt() - (-0.484_166_774_985e-3)).abs() <= 0.5e-15, "C20 {}", -ng.j2() / 5f64.sqrt());
     // ...except two values whose printed last digits are not the rounded exact values:
     // γ_p = 9.83218493786 prints as 9.8321849378 (truncated: off by 0.63 in the last digit) and
     // k = 0.001931852652458 prints as 0.00193185265241 (off by 4.8 in the last digit, 2.5e-11
     // relative; effect on γ ≤ 5e-13 m/s²). The mpmath checks above pin the exact values.
-    assert!((ng.gamma_p() - 9.832_184_9378).abs() <= 1e-10, "gamma_p {}", ng.gamma_p());
+    assert!((ng.gamma_p() - 9.832_184_937_8).abs() <= 1e-10, "gamma_p {}", ng.gamma_p());
     assert!((ng.k() - 0.001_931_852_652_41).abs() <= 6e-14, "k {}", ng.k());
     assert!((WGS84_J2 - ng.j2()).abs() < 1e-17, "literal J2 {WGS84_J2} vs normal-field J2 {}", ng.j2());
 }
