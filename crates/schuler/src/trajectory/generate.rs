@@ -1,0 +1,379 @@
+#![allow(clippy::needless_range_loop)]
+//! Sampling a [`Trajectory`]: truth at every sample boundary and exact ideal IMU increments
+//! over every interval (and sub-interval).
+//!
+//! Each sub-interval is cut at the trajectory's breakpoints and into steps no longer than
+//! [`Trajectory::max_step`]. On each step of length h the nodes `t_j = t_a + c_j h` of an
+//! s-node Gauss–Legendre rule carry both
+//! - the Gauss collocation solution of the position ODE (stage equations
+//!   `Y_i = y_a + h Σ_j a_ij F(t_j, Y_j)` solved by fixed-point iteration, which contracts by
+//!   ~h·v/R² per sweep; end value `y_b = y_a + h Σ b_j F(t_j, Y_j)`, order 2s), and
+//! - the quadrature of the analytic rates: `theta_b += h Σ b_j w_ib_b(t_j, Y_j)`, likewise dv_b.
+//!
+//! The stage positions are only order s+1 accurate, but the rates depend on position through
+//! the earth rate, transport rate and gravity alone, whose sensitivities (≤ 1e-5 /s per rad,
+//! ≤ 3e-6 /s² per m) make that error invisible at 1e-16.
+
+use nalgebra::Vector3;
+
+use super::motion::{Kinematics, Trajectory};
+use super::quadrature::GaussLegendre;
+use crate::attitude::{euler_from_quat, Euler};
+use crate::error::{check_finite, Error, Result};
+
+/// Most nodes a rule may have (the stage buffers live on the stack).
+pub const MAX_NODES: usize = 24;
+
+/// Quadrature settings. The defaults (8 nodes, the trajectory's own step limit) give increments
+/// converged to ~1e-15 relative; tests refine them to show it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GenOptions {
+    /// Gauss–Legendre nodes per step, 1..=MAX_NODES.
+    pub nodes: usize,
+    /// Longest step, s; `None` uses [`Trajectory::max_step`].
+    pub max_step: Option<f64>,
+}
+
+impl Default for GenOptions {
+    fn default() -> Self {
+        GenOptions { nodes: 8, max_step: None }
+    }
+}
+
+/// Truth at one instant (a sample boundary).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TruthSample {
+    /// Time, s.
+    pub t: f64,
+    /// Geodetic latitude, rad.
+    pub lat: f64,
+    /// Longitude, rad (not wrapped: continuous along the record).
+    pub lon: f64,
+    /// Height above the ellipsoid, m.
+    pub alt: f64,
+    /// Velocity relative to the earth in NED, m/s.
+    pub v_n: [f64; 3],
+    /// Attitude quaternion, scalar first, `v_n = q_nb ⊗ v_b ⊗ q_nb*`, `q0 ≥ 0`.
+    pub q_nb: [f64; 4],
+    /// Z-Y-X Euler angles of `q_nb`, rad.
+    pub euler: Euler,
+    /// Gyro rate (inertial angular rate of b, resolved in b), rad/s.
+    pub w_ib_b: [f64; 3],
+    /// Specific force resolved in b, m/s².
+    pub f_ib_b: [f64; 3],
+}
+
+/// A generated record in flat row-major buffers: n intervals, n + 1 boundaries.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ImuRecord {
+    /// Sample interval, s.
+    pub dt: f64,
+    /// Sub-intervals per interval.
+    pub subsamples: usize,
+    /// Boundary times, s, (n+1).
+    pub t: Vec<f64>,
+    /// Latitude, rad, (n+1).
+    pub lat: Vec<f64>,
+    /// Longitude, rad, (n+1).
+    pub lon: Vec<f64>,
+    /// Height, m, (n+1).
+    pub alt: Vec<f64>,
+    /// NED velocity, m/s, (n+1)×3.
+    pub v_n: Vec<f64>,
+    /// q_nb scalar first, (n+1)×4.
+    pub q_nb: Vec<f64>,
+    /// Euler angles [roll, pitch, yaw], rad, (n+1)×3.
+    pub euler: Vec<f64>,
+    /// Gyro rate at the boundaries, rad/s, (n+1)×3.
+    pub w_ib_b: Vec<f64>,
+    /// Specific force at the boundaries, m/s², (n+1)×3.
+    pub f_ib_b: Vec<f64>,
+    /// Gyro increments ∫ w_ib_b dt per interval, rad, n×3.
+    pub theta_b: Vec<f64>,
+    /// Accelerometer increments ∫ f_ib_b dt per interval, m/s, n×3.
+    pub dv_b: Vec<f64>,
+    /// Increments per sub-interval, rad, (n·k)×3 (interval-major).
+    pub theta_sub: Vec<f64>,
+    /// Increments per sub-interval, m/s, (n·k)×3.
+    pub dv_sub: Vec<f64>,
+}
+
+impl ImuRecord {
+    /// Number of intervals n.
+    pub fn len(&self) -> usize {
+        self.theta_b.len() / 3
+    }
+
+    /// True when the record has no intervals.
+    pub fn is_empty(&self) -> bool {
+        self.theta_b.is_empty()
+    }
+
+    fn push_truth(&mut self, s: &TruthSample) {
+        self.t.push(s.t);
+        self.lat.push(s.lat);
+        self.lon.push(s.lon);
+        self.alt.push(s.alt);
+        self.v_n.extend_from_slice(&s.v_n);
+        self.q_nb.extend_from_slice(&s.q_nb);
+        self.euler.extend_from_slice(&[s.euler.roll, s.euler.pitch, s.euler.yaw]);
+        self.w_ib_b.extend_from_slice(&s.w_ib_b);
+        self.f_ib_b.extend_from_slice(&s.f_ib_b);
+    }
+}
+
+/// Streaming generator: one interval per [`Generator::advance`], no allocation per step, so a
+/// 24 h record can be produced (and consumed) chunk by chunk in bounded memory.
+#[derive(Debug, Clone)]
+pub struct Generator<'a> {
+    traj: &'a Trajectory,
+    gl: GaussLegendre,
+    dt: f64,
+    subsamples: usize,
+    max_step: f64,
+    k: u64,
+    pos: [f64; 3],
+}
+
+impl<'a> Generator<'a> {
+    /// Starts at the trajectory start with interval `dt` (s, > 0) split into `subsamples`
+    /// (≥ 1) equal sub-intervals.
+    pub fn new(traj: &'a Trajectory, dt: f64, subsamples: usize, opts: GenOptions) -> Result<Generator<'a>> {
+        check_finite("dt", &[dt])?;
+        if dt <= 0.0 {
+            return Err(Error::OutOfRange { arg: "dt", message: format!("sample interval must be > 0 s, got {dt}") });
+        }
+        if subsamples == 0 || subsamples > 1_000_000 {
+            return Err(Error::OutOfRange { arg: "subsamples", message: format!("must lie in [1, 1e6], got {subsamples}") });
+        }
+        if opts.nodes == 0 || opts.nodes > MAX_NODES {
+            return Err(Error::OutOfRange { arg: "nodes", message: format!("must lie in [1, {MAX_NODES}], got {}", opts.nodes) });
+        }
+        let max_step = opts.max_step.unwrap_or(traj.max_step());
+        if !(max_step.is_finite() && max_step > 0.0) {
+            return Err(Error::OutOfRange { arg: "max_step", message: format!("must be > 0 s, got {max_step}") });
+        }
+        let s = traj.start();
+        Ok(Generator { traj, gl: GaussLegendre::new(opts.nodes), dt, subsamples, max_step, k: 0, pos: [s.lat, s.lon, s.alt] })
+    }
+
+    /// Time of the current boundary, s.
+    pub fn time(&self) -> f64 {
+        self.traj.start().t0 + self.k as f64 * self.dt
+    }
+
+    /// Truth at the current boundary (the start before the first `advance`).
+    pub fn truth(&self) -> Result<TruthSample> {
+        truth_at(self.traj, self.time(), self.pos)
+    }
+
+    /// Integrates one interval: writes its `subsamples` sub-increments into `theta_sub` and
+    /// `dv_sub` (each `3·subsamples` long, rad and m/s) and returns the interval totals
+    /// `(theta_b, dv_b)`. The boundary truth is then [`Generator::truth`].
+    pub fn advance(&mut self, theta_sub: &mut [f64], dv_sub: &mut [f64]) -> Result<([f64; 3], [f64; 3])> {
+        let n = 3 * self.subsamples;
+        if theta_sub.len() != n || dv_sub.len() != n {
+            return Err(Error::Shape { arg: "theta_sub", expected: format!("length {n}"), got: format!("{} and {}", theta_sub.len(), dv_sub.len()) });
+        }
+        let t_a = self.time();
+        let t_b = self.traj.start().t0 + (self.k + 1) as f64 * self.dt;
+        let mut total_th = Vector3::zeros();
+        let mut total_dv = Vector3::zeros();
+        for j in 0..self.subsamples {
+            let a = t_a + (t_b - t_a) * j as f64 / self.subsamples as f64;
+            let b = if j + 1 == self.subsamples { t_b } else { t_a + (t_b - t_a) * (j + 1) as f64 / self.subsamples as f64 };
+            let mut th = Vector3::zeros();
+            let mut dv = Vector3::zeros();
+            integrate_span(self.traj, &self.gl, self.max_step, a, b, &mut self.pos, Some((&mut th, &mut dv)))?;
+            theta_sub[3 * j..3 * j + 3].copy_from_slice(th.as_slice());
+            dv_sub[3 * j..3 * j + 3].copy_from_slice(dv.as_slice());
+            total_th += th;
+            total_dv += dv;
+        }
+        self.k += 1;
+        Ok(([total_th.x, total_th.y, total_th.z], [total_dv.x, total_dv.y, total_dv.z]))
+    }
+}
+
+/// Generates `n` intervals of length `dt` (s) with `subsamples` sub-intervals each, default
+/// quadrature. The record holds n+1 boundaries (the start first) and n intervals.
+pub fn generate(traj: &Trajectory, dt: f64, n: usize, subsamples: usize) -> Result<ImuRecord> {
+    generate_with(traj, dt, n, subsamples, GenOptions::default())
+}
+
+/// [`generate`] with explicit quadrature settings.
+pub fn generate_with(traj: &Trajectory, dt: f64, n: usize, subsamples: usize, opts: GenOptions) -> Result<ImuRecord> {
+    let mut g = Generator::new(traj, dt, subsamples, opts)?;
+    let k = subsamples;
+    let mut rec = ImuRecord {
+        dt,
+        subsamples: k,
+        t: Vec::with_capacity(n + 1),
+        lat: Vec::with_capacity(n + 1),
+        lon: Vec::with_capacity(n + 1),
+        alt: Vec::with_capacity(n + 1),
+        v_n: Vec::with_capacity(3 * (n + 1)),
+        q_nb: Vec::with_capacity(4 * (n + 1)),
+        euler: Vec::with_capacity(3 * (n + 1)),
+        w_ib_b: Vec::with_capacity(3 * (n + 1)),
+        f_ib_b: Vec::with_capacity(3 * (n + 1)),
+        theta_b: Vec::with_capacity(3 * n),
+        dv_b: Vec::with_capacity(3 * n),
+        theta_sub: vec![0.0; 3 * n * k],
+        dv_sub: vec![0.0; 3 * n * k],
+    };
+    rec.push_truth(&g.truth()?);
+    for i in 0..n {
+        let r = 3 * k * i..3 * k * (i + 1);
+        let (th, dv) = g.advance(&mut rec.theta_sub[r.clone()], &mut rec.dv_sub[r])?;
+        rec.theta_b.extend_from_slice(&th);
+        rec.dv_b.extend_from_slice(&dv);
+        rec.push_truth(&g.truth()?);
+    }
+    Ok(rec)
+}
+
+impl Trajectory {
+    /// Full truth at time `t` (s, ≥ t0): position integrated from the start (same method as
+    /// the generator), velocity, attitude and the ideal sensor rates.
+    pub fn state(&self, t: f64) -> Result<TruthSample> {
+        check_finite("t", &[t])?;
+        let t0 = self.start().t0;
+        if t < t0 {
+            return Err(Error::OutOfRange { arg: "t", message: format!("must be >= t0 = {t0} s, got {t}") });
+        }
+        let s = self.start();
+        let mut pos = [s.lat, s.lon, s.alt];
+        let gl = GaussLegendre::new(8);
+        integrate_span(self, &gl, self.max_step(), t0, t, &mut pos, None)?;
+        truth_at(self, t, pos)
+    }
+
+    /// Ideal sensor rates `(w_ib_b, f_ib_b)` (rad/s, m/s²) for the kinematics `kin` at
+    /// position (`lat`, `lon`, `alt`).
+    pub fn sensor_rates(&self, kin: &Kinematics, lat: f64, alt: f64) -> Result<(Vector3<f64>, Vector3<f64>)> {
+        let e = self.gravity().ellipsoid();
+        let v = [kin.v_n.x, kin.v_n.y, kin.v_n.z];
+        let w_ie_n = Vector3::from(e.earth_rate_n(lat)?);
+        let w_en_n = Vector3::from(e.transport_rate_n(lat, alt, v)?);
+        let g_n = Vector3::from(self.gravity().gravity_n(lat, alt)?);
+        let f_n = kin.dv_n + (2.0 * w_ie_n + w_en_n).cross(&kin.v_n) - g_n;
+        let c_bn = kin.c_nb.transpose();
+        Ok((kin.w_nb_b + c_bn * (w_ie_n + w_en_n), c_bn * f_n))
+    }
+}
+
+fn truth_at(traj: &Trajectory, t: f64, pos: [f64; 3]) -> Result<TruthSample> {
+    let kin = traj.kinematics(t);
+    let (w, f) = traj.sensor_rates(&kin, pos[0], pos[2])?;
+    Ok(TruthSample {
+        t,
+        lat: pos[0],
+        lon: pos[1],
+        alt: pos[2],
+        v_n: [kin.v_n.x, kin.v_n.y, kin.v_n.z],
+        q_nb: kin.q_nb.to_array(),
+        euler: euler_from_quat(kin.q_nb),
+        w_ib_b: [w.x, w.y, w.z],
+        f_ib_b: [f.x, f.y, f.z],
+    })
+}
+
+/// Integrates position over [a, b] (and, with `incr`, the increments), cutting at breakpoints
+/// and into steps ≤ `max_step`.
+fn integrate_span(
+    traj: &Trajectory,
+    gl: &GaussLegendre,
+    max_step: f64,
+    a: f64,
+    b: f64,
+    pos: &mut [f64; 3],
+    mut incr: Option<(&mut Vector3<f64>, &mut Vector3<f64>)>,
+) -> Result<()> {
+    let bp = traj.breakpoints();
+    let mut i = bp.partition_point(|&x| x <= a);
+    let mut lo = a;
+    while lo < b {
+        let hi_cut = if i < bp.len() && bp[i] < b { bp[i] } else { b };
+        let m = ((hi_cut - lo) / max_step).ceil().max(1.0) as usize;
+        for j in 0..m {
+            let s0 = lo + (hi_cut - lo) * j as f64 / m as f64;
+            let s1 = if j + 1 == m { hi_cut } else { lo + (hi_cut - lo) * (j + 1) as f64 / m as f64 };
+            match incr.as_mut() {
+                Some((th, dv)) => gauss_step(traj, gl, s0, s1, pos, Some((&mut **th, &mut **dv)))?,
+                None => gauss_step(traj, gl, s0, s1, pos, None)?,
+            }
+        }
+        lo = hi_cut;
+        if hi_cut < b {
+            i += 1;
+        }
+    }
+    Ok(())
+}
+
+/// Position rates [lat', lon', h'] for velocity `v` at `y`.
+fn pos_rate(traj: &Trajectory, y: &[f64; 3], v: &Vector3<f64>) -> Result<[f64; 3]> {
+    let r = traj.gravity().ellipsoid().latlon_rates(y[0], y[2], [v.x, v.y, v.z])?;
+    Ok([r.lat_rate, r.lon_rate, r.alt_rate])
+}
+
+/// One Gauss collocation step over [a, b] for position plus quadrature of the rates.
+fn gauss_step(
+    traj: &Trajectory,
+    gl: &GaussLegendre,
+    a: f64,
+    b: f64,
+    pos: &mut [f64; 3],
+    incr: Option<(&mut Vector3<f64>, &mut Vector3<f64>)>,
+) -> Result<()> {
+    let s = gl.len();
+    let h = b - a;
+    if h <= 0.0 {
+        return Ok(());
+    }
+    let mut kin = [traj.kinematics(a); MAX_NODES];
+    for j in 0..s {
+        kin[j] = traj.kinematics(a + gl.c[j] * h);
+    }
+    let y0 = *pos;
+    let mut f = [[0.0; 3]; MAX_NODES];
+    for j in 0..s {
+        f[j] = pos_rate(traj, &y0, &kin[j].v_n)?;
+    }
+    let mut y = [y0; MAX_NODES];
+    for _sweep in 0..12 {
+        let mut change: f64 = 0.0;
+        for i in 0..s {
+            let mut yi = y0;
+            for j in 0..s {
+                let aij = gl.a[i * s + j] * h;
+                for c in 0..3 {
+                    yi[c] += aij * f[j][c];
+                }
+            }
+            change = change.max((yi[0] - y[i][0]).abs()).max((yi[1] - y[i][1]).abs()).max((yi[2] - y[i][2]).abs() * 1e-7);
+            y[i] = yi;
+        }
+        for j in 0..s {
+            f[j] = pos_rate(traj, &y[j], &kin[j].v_n)?;
+        }
+        // Converged when the sweep moves nothing beyond a few ulp of the coordinates.
+        if change <= 4.0 * f64::EPSILON * (1.0 + y0[1].abs()) {
+            break;
+        }
+    }
+    for j in 0..s {
+        for c in 0..3 {
+            pos[c] += h * gl.b[j] * f[j][c];
+        }
+    }
+    if let Some((th, dv)) = incr {
+        for j in 0..s {
+            let (w, fb) = traj.sensor_rates(&kin[j], y[j][0], y[j][2])?;
+            *th += w * (h * gl.b[j]);
+            *dv += fb * (h * gl.b[j]);
+        }
+    }
+    Ok(())
+}
