@@ -526,10 +526,12 @@ def plot(
                 bbox={"facecolor": "white", "alpha": 0.85, "edgecolor": "0.7"})
     ax.set_xscale("log")
     ax.set_yscale("log")
+    top = float(np.max(hi)) if hi is not None else float(np.max(a))
+    ax.set_ylim(float(np.min(a)) / 30.0, top * 3.0)  # asymptotes far below the data are clipped
     ax.set_xlabel("averaging time τ [s]")
     ax.set_ylabel(f"Allan deviation [{units}]")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8, loc="upper right")
+    ax.legend(fontsize=8, loc="lower right")
     if title:
         ax.set_title(title)
     if path is not None:

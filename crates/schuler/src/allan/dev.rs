@@ -99,7 +99,7 @@ fn check_m(kind: Deviation, n_phase: usize, m: &[usize]) -> Result<()> {
 }
 
 /// Lanes of independent accumulators: lets the compiler vectorise the sums of squares.
-const LANES: usize = 8;
+const LANES: usize = 16;
 /// Block length over which the lanes are summed before a compensated add into the total.
 const BLOCK: usize = 1 << 12;
 
@@ -116,6 +116,7 @@ fn neumaier(total: &mut f64, comp: &mut f64, v: f64) {
 }
 
 /// Σ (c_i − 2 b_i + a_i)² over equal-length slices.
+#[inline(always)]
 fn block_sum_d2(a: &[f64], b: &[f64], c: &[f64]) -> f64 {
     let mut acc = [0.0f64; LANES];
     let (a8, b8, c8) = (a.chunks_exact(LANES), b.chunks_exact(LANES), c.chunks_exact(LANES));
@@ -134,6 +135,7 @@ fn block_sum_d2(a: &[f64], b: &[f64], c: &[f64]) -> f64 {
 }
 
 /// Σ (d_i − 3 c_i + 3 b_i − a_i)² over equal-length slices.
+#[inline(always)]
 fn block_sum_d3(a: &[f64], b: &[f64], c: &[f64], d: &[f64]) -> f64 {
     let mut acc = [0.0f64; LANES];
     let (a8, b8, c8, d8) = (a.chunks_exact(LANES), b.chunks_exact(LANES), c.chunks_exact(LANES), d.chunks_exact(LANES));
