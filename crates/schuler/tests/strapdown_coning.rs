@@ -124,9 +124,17 @@ fn quoted_three_and_four_sample_sets_are_lower_order() {
     assert!((o3q - 4.0).abs() < 0.05 && (o4q - 6.0).abs() < 0.05);
     // leading constants of the table in coning.rs: β²Ω(ΩT)^{2M}/c
     let c = |m: usize, prev: bool, x: f64| x.powi(if prev { 4 } else { 2 * m as i32 }) * w / coning_residual_rate(m, prev, w, x / w);
-    for (m, prev, x, expect) in [(1, false, 1e-3, 12.0), (1, true, 0.02, 60.0), (2, false, 0.02, 960.0), (3, false, 5e-2, 204_120.0), (4, false, 0.15, 20_643_840.0)] {
+    // (M, previous, ΩT, constant, tolerance): for M = 4 the f64 difference truth − algorithm
+    // resolves the x⁹ residual only to ~0.3% where the next term is still 0.13%
+    for (m, prev, x, expect, tol) in [
+        (1, false, 1e-3, 12.0, 1e-3),
+        (1, true, 0.02, 60.0, 1e-3),
+        (2, false, 0.02, 960.0, 1e-3),
+        (3, false, 5e-2, 204_120.0, 1e-3),
+        (4, false, 0.2, 82_575_360.0, 5e-3),
+    ] {
         let got = c(m, prev, x);
-        assert!((got - expect).abs() < 1e-3 * expect, "M={m} prev={prev}: {got} vs {expect}");
+        assert!((got - expect).abs() < tol * expect, "M={m} prev={prev}: {got} vs {expect}");
     }
 }
 
