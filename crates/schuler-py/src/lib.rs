@@ -11,6 +11,8 @@ mod geoid;
 mod gravity;
 mod imu;
 mod selftest;
+mod strapdown;
+mod trajectory;
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -22,5 +24,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     geoid::register(m)?;
     allan::register(m)?;
     imu::register(m)?;
+    trajectory::register(m)?;
+    strapdown::register(m)?;
     Ok(())
 }

@@ -1,0 +1,144 @@
+//! Bindings of the reference-trajectory generator (`schuler::trajectory`). The Python layer
+//! passes a trajectory as plain arrays (start, segments, oscillations); generation runs without
+//! the GIL and returns a dict of NumPy arrays.
+
+use numpy::{PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use schuler::earth::normal_gravity::NormalGravity;
+use schuler::earth::Ellipsoid;
+use schuler::trajectory::scenarios::figure8_segments;
+use schuler::trajectory::{generate_with, GenOptions, Oscillation, Segment, Start, Trajectory};
+
+use crate::convert::{rows_to_py, slice1, slice2, to_py_err, vec_to_py};
+
+fn build(start: &[f64], segments: &[f64], oscillations: &[f64], earth_rate: Option<f64>) -> PyResult<Trajectory> {
+    if start.len() != 10 {
+        return Err(PyValueError::new_err(format!(
+            "`start` must have shape (10,) [t0, lat, lon, alt, speed, heading, flight_path, roll_offset, pitch_offset, yaw_offset], got ({},)",
+            start.len()
+        )));
+    }
+    let s = Start {
+        t0: start[0],
+        lat: start[1],
+        lon: start[2],
+        alt: start[3],
+        speed: start[4],
+        heading: start[5],
+        flight_path: start[6],
+        roll_offset: start[7],
+        pitch_offset: start[8],
+        yaw_offset: start[9],
+    };
+    let segs: Vec<Segment> = segments
+        .chunks_exact(5)
+        .map(|r| Segment { duration: r[0], transition: r[1], accel: r[2], turn_rate: r[3], flight_path: r[4] })
+        .collect();
+    let mut osc = Vec::with_capacity(oscillations.len() / 5);
+    for (k, r) in oscillations.chunks_exact(5).enumerate() {
+        let axis = r[1];
+        if !(axis == 0.0 || axis == 1.0 || axis == 2.0) {
+            return Err(PyValueError::new_err(format!("`oscillations` row {k}: axis must be 0, 1 or 2, got {axis}")));
+        }
+        let axis = axis as usize;
+        let (amplitude, freq_hz, phase) = (r[2], r[3], r[4]);
+        osc.push(match r[0] {
+            x if x == 0.0 => Oscillation::Euler { axis, amplitude, freq_hz, phase },
+            x if x == 1.0 => Oscillation::Coning { half_angle: amplitude, freq_hz, phase },
+            x if x == 2.0 => Oscillation::Linear { axis, amplitude, freq_hz, phase },
+            x => return Err(PyValueError::new_err(format!("`oscillations` row {k}: kind must be 0 (euler), 1 (coning) or 2 (linear), got {x}"))),
+        });
+    }
+    let gravity = match earth_rate {
+        None => *NormalGravity::wgs84(),
+        Some(omega) => NormalGravity::new(Ellipsoid { omega, ..Ellipsoid::WGS84 }).map_err(to_py_err)?,
+    };
+    Trajectory::with_gravity(s, &segs, &osc, gravity).map_err(to_py_err)
+}
+
+/// Generates `n` intervals of `dt` s (each split in `subsamples`) of the trajectory given by
+/// `start` (10,), `segments` (m, 5) and `oscillations` (k, 5); see `schuler.trajectory`.
+/// `earth_rate` (rad/s) replaces the WGS84 rotation rate (tests only). Returns a dict of arrays.
+#[pyfunction]
+#[pyo3(signature = (start, segments, oscillations, dt, n, subsamples=1, nodes=8, max_step=None, earth_rate=None))]
+#[allow(clippy::too_many_arguments)]
+fn trajectory_generate<'py>(
+    py: Python<'py>,
+    start: PyReadonlyArray1<'py, f64>,
+    segments: PyReadonlyArray2<'py, f64>,
+    oscillations: PyReadonlyArray2<'py, f64>,
+    dt: f64,
+    n: usize,
+    subsamples: usize,
+    nodes: usize,
+    max_step: Option<f64>,
+    earth_rate: Option<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let tr = build(slice1("start", &start)?, slice2("segments", &segments, 5)?, slice2("oscillations", &oscillations, 5)?, earth_rate)?;
+    let opts = GenOptions { nodes, max_step };
+    let rec = py.detach(|| generate_with(&tr, dt, n, subsamples, opts)).map_err(to_py_err)?;
+    let d = PyDict::new(py);
+    d.set_item("dt", rec.dt)?;
+    d.set_item("max_step", opts.max_step.unwrap_or(tr.max_step()))?;
+    d.set_item("g0", tr.g0())?;
+    d.set_item("t", vec_to_py(py, rec.t))?;
+    d.set_item("lat", vec_to_py(py, rec.lat))?;
+    d.set_item("lon", vec_to_py(py, rec.lon))?;
+    d.set_item("alt", vec_to_py(py, rec.alt))?;
+    d.set_item("v_n", rows_to_py(py, rec.v_n, 3)?)?;
+    d.set_item("q_nb", rows_to_py(py, rec.q_nb, 4)?)?;
+    d.set_item("euler", rows_to_py(py, rec.euler, 3)?)?;
+    d.set_item("w_ib_b", rows_to_py(py, rec.w_ib_b, 3)?)?;
+    d.set_item("f_ib_b", rows_to_py(py, rec.f_ib_b, 3)?)?;
+    d.set_item("theta_b", rows_to_py(py, rec.theta_b, 3)?)?;
+    d.set_item("dv_b", rows_to_py(py, rec.dv_b, 3)?)?;
+    d.set_item("theta_sub", rows_to_py(py, rec.theta_sub, 3)?)?;
+    d.set_item("dv_sub", rows_to_py(py, rec.dv_sub, 3)?)?;
+    Ok(d)
+}
+
+/// Truth at the times `t` (m,) s (each integrated from the start): a dict with `lat`, `lon`,
+/// `alt` (m,), `v_n`, `w_ib_b`, `f_ib_b`, `euler` (m, 3) and `q_nb` (m, 4).
+#[pyfunction]
+#[pyo3(signature = (start, segments, oscillations, t, earth_rate=None))]
+fn trajectory_state<'py>(
+    py: Python<'py>,
+    start: PyReadonlyArray1<'py, f64>,
+    segments: PyReadonlyArray2<'py, f64>,
+    oscillations: PyReadonlyArray2<'py, f64>,
+    t: PyReadonlyArray1<'py, f64>,
+    earth_rate: Option<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let tr = build(slice1("start", &start)?, slice2("segments", &segments, 5)?, slice2("oscillations", &oscillations, 5)?, earth_rate)?;
+    let t = slice1("t", &t)?;
+    let states = py.detach(|| t.iter().map(|&ti| tr.state(ti)).collect::<schuler::Result<Vec<_>>>()).map_err(to_py_err)?;
+    let d = PyDict::new(py);
+    let col = |f: &dyn Fn(&schuler::trajectory::TruthSample) -> f64| states.iter().map(f).collect::<Vec<f64>>();
+    let rows = |f: &dyn Fn(&schuler::trajectory::TruthSample) -> Vec<f64>| states.iter().flat_map(f).collect::<Vec<f64>>();
+    d.set_item("lat", vec_to_py(py, col(&|s| s.lat)))?;
+    d.set_item("lon", vec_to_py(py, col(&|s| s.lon)))?;
+    d.set_item("alt", vec_to_py(py, col(&|s| s.alt)))?;
+    d.set_item("v_n", rows_to_py(py, rows(&|s| s.v_n.to_vec()), 3)?)?;
+    d.set_item("q_nb", rows_to_py(py, rows(&|s| s.q_nb.to_vec()), 4)?)?;
+    d.set_item("euler", rows_to_py(py, rows(&|s| vec![s.euler.roll, s.euler.pitch, s.euler.yaw]), 3)?)?;
+    d.set_item("w_ib_b", rows_to_py(py, rows(&|s| s.w_ib_b.to_vec()), 3)?)?;
+    d.set_item("f_ib_b", rows_to_py(py, rows(&|s| s.f_ib_b.to_vec()), 3)?)?;
+    Ok(d)
+}
+
+/// Segments (m, 5) of a closed figure-8 (see `schuler::trajectory::scenarios::figure8_segments`).
+#[pyfunction]
+fn trajectory_figure8_segments<'py>(py: Python<'py>, speed: f64, turn_rate: f64, transition: f64, laps: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let segs = figure8_segments(speed, turn_rate, transition, laps).map_err(to_py_err)?;
+    let flat: Vec<f64> = segs.iter().flat_map(|s| [s.duration, s.transition, s.accel, s.turn_rate, s.flight_path]).collect();
+    rows_to_py(py, flat, 5)
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(trajectory_generate, m)?)?;
+    m.add_function(wrap_pyfunction!(trajectory_figure8_segments, m)?)?;
+    m.add_function(wrap_pyfunction!(trajectory_state, m)?)?;
+    Ok(())
+}
