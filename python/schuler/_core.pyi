@@ -106,3 +106,28 @@ def allan_fit(
 ) -> NDArray[np.float64]: ...
 def allan_slope_method(taus: NDArray[np.float64], adev: NDArray[np.float64]) -> NDArray[np.float64]: ...
 def allan_asymptotes(coefs: NDArray[np.float64], taus: NDArray[np.float64]) -> NDArray[np.float64]: ...
+
+# --- trajectory ---
+from typing import Any as _TrajAny
+# start (10,): [t0, lat, lon, alt, speed, heading, flight_path, roll_offset, pitch_offset, yaw_offset];
+# segments (m, 5): [duration, transition, accel, turn_rate, flight_path];
+# oscillations (k, 5): [kind (0 euler, 1 coning, 2 linear), axis, amplitude, freq_hz, phase].
+def trajectory_generate(
+    start: NDArray[np.float64],
+    segments: NDArray[np.float64],
+    oscillations: NDArray[np.float64],
+    dt: float,
+    n: int,
+    subsamples: int = 1,
+    nodes: int = 8,
+    max_step: float | None = None,
+    earth_rate: float | None = None,
+) -> dict[str, _TrajAny]: ...
+def trajectory_state(
+    start: NDArray[np.float64],
+    segments: NDArray[np.float64],
+    oscillations: NDArray[np.float64],
+    t: NDArray[np.float64],
+    earth_rate: float | None = None,
+) -> dict[str, NDArray[np.float64]]: ...
+def trajectory_figure8_segments(speed: float, turn_rate: float, transition: float, laps: int) -> NDArray[np.float64]: ...
