@@ -249,13 +249,16 @@ fn accumulating_quantization_cumulative_error_bounded_by_half_lsb() {
     let z = vec![0.0; 3 * n];
     let (oq, op) = (run(&q, &th, &z, None, dt, 4), run(&p, &th, &z, None, dt, 4));
     for ax in 0..3 {
-        let (mut cq, mut cp) = (0.0, 0.0);
+        // Sum the per-sample differences: float error stays ~1e-20 rad, far below the bound.
+        let mut e = 0.0f64;
+        let mut emax = 0.0f64;
         for k in 0..n {
-            cq += oq.g[3 * k + ax];
-            cp += op.g[3 * k + ax];
+            e += oq.g[3 * k + ax] - op.g[3 * k + ax];
+            emax = emax.max(e.abs());
             assert!(((oq.g[3 * k + ax] / lsb).round() - oq.g[3 * k + ax] / lsb).abs() < 1e-6, "whole LSBs");
-            assert!((cq - cp).abs() <= 0.5 * lsb * (1.0 + 1e-6), "axis {ax} sample {k}: {}", (cq - cp) / lsb);
+            assert!(e.abs() <= 0.5 * lsb * (1.0 + 1e-9), "axis {ax} sample {k}: {}", e / lsb);
         }
+        assert!(emax > 0.45 * lsb, "the bound is approached");
     }
 }
 

@@ -109,19 +109,21 @@ pub fn harmonic_average(amplitude: f64, freq_hz: f64, phase: f64, t0: f64, dt: f
 pub const FLICKER_PER_DECADE: f64 = 2.0;
 /// Corners added beyond each band edge (1.5 decades at 2/decade) to flatten the edges.
 pub const FLICKER_EXTRA: usize = 3;
-/// Stated ripple of the flicker model PSD against `B²/(2π f)` inside `[f_lo, f_hi]`, dB.
+/// Stated ripple of the flicker model PSD against `B²/(π f)` (one-sided) inside `[f_lo, f_hi]`, dB.
 pub const FLICKER_RIPPLE_DB: f64 = 0.2;
 
-/// 1/f noise over a declared band `[f_lo, f_hi]` (Hz) with one-sided PSD
-/// `S(f) = B²/(2π f)` (IEEE Std 952 bias-instability form; Allan floor `0.664 B`).
+/// 1/f noise over a declared band `[f_lo, f_hi]` (Hz) with the IEEE Std 952 bias-instability
+/// PSD: two-sided `B²/(2π f)`, i.e. one-sided `S(f) = B²/(π f)`, whose Allan-deviation floor
+/// is `√(2 ln 2/π) B = 0.664 B` (one-sided `h/f` gives `σ² = 2 ln 2 · h`).
 ///
 /// Synthesis: Gauss–Markov processes with corners `f_j` log-spaced at
 /// [`FLICKER_PER_DECADE`] per decade from `f_lo` to `f_hi` (plus [`FLICKER_EXTRA`] beyond
-/// each edge), all of variance `s² = B² ln r / (2π)` (`r` the corner ratio). A Lorentzian of
+/// each edge), all of variance `s² = B² ln r / π` (`r` the corner ratio). A Lorentzian of
 /// variance `s²` has one-sided PSD `(2s²/(π f_j)) / (1 + (f/f_j)²)`; summing over corners of
 /// density `1/ln r` per unit `ln f_j` gives `(2s²/(π ln r)) ∫ df_j/(f_j² + f²) = s²/(f ln r)`,
-/// i.e. `B²/(2π f)`. The discrete sum ripples within [`FLICKER_RIPPLE_DB`] inside the band
-/// (continuous-time PSD; the sampled process also folds power above Nyquist).
+/// i.e. `B²/(π f)`. The discrete sum ripples within [`FLICKER_RIPPLE_DB`] inside the band
+/// (continuous-time PSD). Extension corners above the Nyquist frequency are not simulated, so
+/// for `f_hi` near Nyquist the top of the band droops by a fraction of a dB.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Flicker {
     /// The component processes.
@@ -138,7 +140,7 @@ pub fn flicker_corners(b: f64, f_lo: f64, f_hi: f64) -> (Vec<f64>, f64) {
     let count = inner + 1 + 2 * FLICKER_EXTRA;
     let corners: Vec<f64> = (0..count).map(|j| 10f64.powf(lo + j as f64 * step)).collect();
     let ln_r = step * std::f64::consts::LN_10;
-    (corners, b * (ln_r / (2.0 * PI)).sqrt())
+    (corners, b * (ln_r / PI).sqrt())
 }
 
 /// Continuous-time one-sided PSD of the flicker synthesis at `f` (Hz), units²/Hz.
@@ -154,8 +156,11 @@ impl Flicker {
     /// Flicker noise of coefficient `b` (units of rate) over `[f_lo, f_hi]` Hz, sampled every `dt`.
     pub fn new(b: f64, f_lo: f64, f_hi: f64, dt: f64, rng: &mut NormalRng) -> Self {
         let (corners, s) = flicker_corners(b, f_lo, f_hi);
+        // Corners above Nyquist would fold into a white floor over the band: leave them out
+        // (only extension corners can be there, since f_hi <= Nyquist is enforced).
         let parts = corners
             .iter()
+            .filter(|fc| **fc <= 0.5 / dt)
             .map(|fc| GaussMarkov::new(s, 1.0 / (2.0 * PI * fc), dt, rng))
             .collect();
         Flicker { parts }
@@ -179,7 +184,7 @@ mod tests {
             for k in 0..=400 {
                 let f = lo * (hi / lo as f64).powf(k as f64 / 400.0);
                 let s = flicker_model_psd(b, lo, hi, f);
-                let target = b * b / (2.0 * PI * f);
+                let target = b * b / (PI * f); // one-sided
                 let db = 10.0 * (s / target).log10();
                 assert!(db.abs() < FLICKER_RIPPLE_DB, "ripple {db} dB at {f} Hz band ({lo},{hi})");
             }

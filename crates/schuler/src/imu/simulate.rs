@@ -68,7 +68,7 @@ pub struct SensorModel {
     pub gm_tau: f64,
     /// Bias random walk intensity (rate units/√s).
     pub bias_rw: f64,
-    /// 1/f coefficient `B` (rate units): one-sided PSD `B²/(2π f)` in the band.
+    /// 1/f coefficient `B` (rate units): one-sided PSD `B²/(π f)` in the band (IEEE 952 bias instability).
     pub flicker_b: f64,
     /// Lower edge of the 1/f band, Hz.
     pub flicker_f_lo: f64,

@@ -4,7 +4,7 @@
 //!
 //! Conventions of the fields (see `docs/imu.md` for the full table):
 //! - `*_turn_on_*` are the `√P_0` and `*_turn_on_delta_*` the `√ΔP` of Eq. 3.9;
-//! - `bias_instability_*` is the 1/f coefficient `B` (PSD `B²/(2π f)` over
+//! - `bias_instability_*` is the 1/f coefficient `B` (two-sided PSD `B²/(2π f)`, one-sided `B²/(π f)`, Allan floor `0.664 B`, over
 //!   `[flicker_f_lo_hz, flicker_f_hi_hz]`);
 //! - the gyro nonlinearity `k2_ppm_per_dps` is the relative error per deg/s of input
 //!   (`y = s (1 + k2 s)` with `s` in deg/s), the accelerometer `k2_ug_per_g2` the usual

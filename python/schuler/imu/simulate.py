@@ -1,0 +1,206 @@
+"""IMU simulation: ideal increments or rates in, measured sensor outputs out (Rust core).
+
+All arrays are float64; time series are ``(n, 3)`` body-frame rows, one per sample of
+interval ``dt`` (s). Outputs have one column per sensor of each cluster (``N = 3`` for a
+triad, more for skewed clusters).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from schuler import _core
+from schuler._validate import FloatArray, as_array
+from schuler.imu.config import ImuConfig, presets
+
+
+class ImuOutput(NamedTuple):
+    """Measured outputs of one chunk.
+
+    Attributes
+    ----------
+    gyro : (n, N_g) float64
+        Gyro outputs: angle increments (rad) or, from a rate call, average rates (rad/s).
+    accel : (n, N_a) float64
+        Accelerometer outputs: velocity increments (m/s) or average specific force (m/s²).
+    flags : (n, N_g + N_a) uint8
+        Per-sample, per-sensor bit flags: 1 dropped, 2 stuck, 4 bias step, 8 saturated
+        (``FLAG_*`` constants of this module). Outputs stay finite (no NaN).
+    """
+
+    gyro: FloatArray
+    accel: FloatArray
+    flags: np.ndarray[Any, np.dtype[np.uint8]]
+
+
+FLAG_DROPPED = 1
+FLAG_STUCK = 2
+FLAG_BIAS_STEP = 4
+FLAG_SATURATED = 8
+
+
+def _as_config(model: ImuConfig | str | dict[str, Any]) -> ImuConfig:
+    if isinstance(model, ImuConfig):
+        return model
+    if isinstance(model, str):
+        return presets[model]
+    if isinstance(model, dict):
+        return ImuConfig.model_validate(model)
+    raise TypeError(f"`model` must be an ImuConfig, a preset name or a dict, got {type(model).__name__}")
+
+
+def _series(name: str, value: Any) -> FloatArray:
+    arr = as_array(name, value, (3,))
+    if arr.ndim != 2:
+        raise ValueError(f"`{name}` must have shape (n, 3), got {arr.shape}")
+    return np.ascontiguousarray(arr)
+
+
+def _temperature(value: Any, n: int) -> FloatArray | None:
+    if value is None:
+        return None
+    arr = np.ascontiguousarray(np.broadcast_to(as_array("temperature", value), (n,)))
+    return arr
+
+
+class ImuSimulator:
+    """Streaming IMU simulator: each :meth:`process` call continues the same seeded run, so
+    chunks give bit-identical output to one call and 24 h at 1 kHz fits in bounded memory.
+
+    Parameters
+    ----------
+    model : ImuConfig, preset name or dict
+        The error model (datasheet units).
+    dt : float
+        Sample interval, s.
+    seed : int
+        Seed of this run (noise, and the turn-on draws of Eq. 3.9). Same seed and build →
+        bit-identical output.
+    """
+
+    def __init__(self, model: ImuConfig | str | dict[str, Any], dt: float, *, seed: int) -> None:
+        self.config = _as_config(model)
+        if not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise ValueError(f"`seed` must be a non-negative int, got {seed!r}")
+        self._sim = _core._ImuSimulator(self.config.to_core(), float(dt), int(seed))
+
+    def process(self, theta_b: Any, dv_b: Any, temperature: Any = None) -> ImuOutput:
+        """Ideal increments ``theta_b`` (n, 3) rad and ``dv_b`` (n, 3) m/s, optional
+        temperature (n,) °C → measured increments (rad, m/s) and flags."""
+        th, dv = _series("theta_b", theta_b), _series("dv_b", dv_b)
+        if th.shape != dv.shape:
+            raise ValueError(f"`dv_b` must have shape {th.shape} like `theta_b`, got {dv.shape}")
+        return ImuOutput(*self._sim.process(th, dv, _temperature(temperature, th.shape[0])))
+
+    def process_rates(self, w_ib_b: Any, f_ib_b: Any, temperature: Any = None) -> ImuOutput:
+        """Ideal average rates ``w_ib_b`` (n, 3) rad/s and ``f_ib_b`` (n, 3) m/s² → measured
+        average rates (rad/s, m/s²) and flags."""
+        w, f = _series("w_ib_b", w_ib_b), _series("f_ib_b", f_ib_b)
+        if w.shape != f.shape:
+            raise ValueError(f"`f_ib_b` must have shape {w.shape} like `w_ib_b`, got {f.shape}")
+        return ImuOutput(*self._sim.process_rates(w, f, _temperature(temperature, w.shape[0])))
+
+    @property
+    def dt(self) -> float:
+        """Sample interval, s."""
+        return self._sim.dt
+
+    @property
+    def sample_index(self) -> int:
+        """Samples processed so far."""
+        return self._sim.sample_index
+
+    def gyro_m(self) -> FloatArray:
+        """Gyro ``M`` (N_g, 3) of Eq. 3.1 for this run (after the turn-on draw)."""
+        return self._sim.gyro_m()
+
+    def gyro_bias(self) -> FloatArray:
+        """Gyro output bias (N_g,) rad/s for this run."""
+        return self._sim.gyro_bias()
+
+    def accel_m(self) -> FloatArray:
+        """Accelerometer ``M`` (N_a, 3) for this run."""
+        return self._sim.accel_m()
+
+    def accel_bias(self) -> FloatArray:
+        """Accelerometer output bias (N_a,) m/s² for this run."""
+        return self._sim.accel_bias()
+
+
+def simulate(theta_b: Any, dv_b: Any, dt: float, *, model: ImuConfig | str | dict[str, Any], seed: int, temperature: Any = None) -> ImuOutput:
+    """Applies the error model to ideal increments in one call.
+
+    Parameters
+    ----------
+    theta_b, dv_b : (n, 3) array_like
+        Ideal body-frame angle (rad) and velocity (m/s) increments per sample.
+    dt : float
+        Sample interval, s.
+    model : ImuConfig, preset name or dict
+    seed : int
+    temperature : (n,) array_like or float, optional
+        Sensor temperature, °C (default: the calibration reference temperature).
+    """
+    return ImuSimulator(model, dt, seed=seed).process(theta_b, dv_b, temperature)
+
+
+def simulate_rates(w_ib_b: Any, f_ib_b: Any, dt: float, *, model: ImuConfig | str | dict[str, Any], seed: int, temperature: Any = None) -> ImuOutput:
+    """As :func:`simulate` for ideal average rates ``w_ib_b`` (rad/s) and ``f_ib_b`` (m/s²);
+    returns average measured rates."""
+    return ImuSimulator(model, dt, seed=seed).process_rates(w_ib_b, f_ib_b, temperature)
+
+
+def cone_axes(n: int) -> FloatArray:
+    """Unit input axes (n, 3) of an ``n >= 3`` skewed cluster on a cone about body z at
+    54.7356° (``Σ a aᵀ = (n/3) I``)."""
+    return _core._imu_cone_axes(int(n))
+
+
+def compensate(m: Any, bias: Any, z_out: Any) -> FloatArray:
+    """Eq. 3.4 compensation ``z_in = M† (z_out − b)``: ``m`` (N, 3), output ``bias`` (N,),
+    ``z_out`` (n, N) → body-frame inputs (n, 3)."""
+    mm = np.ascontiguousarray(as_array("m", m, (3,)))
+    bb = np.ascontiguousarray(as_array("bias", bias))
+    if mm.ndim != 2 or bb.shape != (mm.shape[0],):
+        raise ValueError(f"`m` must be (N, 3) and `bias` (N,), got {mm.shape} and {bb.shape}")
+    zz = np.ascontiguousarray(as_array("z_out", z_out, (mm.shape[0],)))
+    if zz.ndim != 2:
+        raise ValueError(f"`z_out` must have shape (n, {mm.shape[0]}), got {zz.shape}")
+    return _core._imu_compensate(mm, bb, zz)
+
+
+def simulate_scenario(config_path: str | Path) -> dict[str, np.ndarray[Any, Any]]:
+    """Runs the scenario of a TOML file (for ``schuler imu simulate``).
+
+    The file holds ``[imu]`` (an :class:`ImuConfig`, e.g. ``preset = "tactical-fog"``) and
+    ``[scenario]`` (:class:`ScenarioConfig`): ``dt_s``, ``duration_s``, ``seed``, constant
+    ideal rates ``w_ib_b`` (rad/s) and ``f_ib_b`` (m/s²) or an ``input_npz`` file with
+    ``theta_b`` and ``dv_b`` (and optionally ``temperature``), and an optional constant
+    ``temperature_c``. Relative paths are relative to the TOML file.
+
+    Returns
+    -------
+    dict
+        ``t`` (n,) s sample start times, ideal ``theta_b``/``dv_b`` (n, 3), measured ``gyro``
+        (n, N_g) rad, ``accel`` (n, N_a) m/s, ``flags`` (n, N_g + N_a) uint8.
+    """
+    from schuler.imu.scenario import ScenarioConfig, load_scenario
+
+    path = Path(config_path)
+    imu, sc = load_scenario(path)
+    assert isinstance(sc, ScenarioConfig)
+    theta_b, dv_b, temp = sc.inputs(path.parent)
+    sim = ImuSimulator(imu, sc.dt_s, seed=sc.seed)
+    out = sim.process(theta_b, dv_b, temp)
+    n = theta_b.shape[0]
+    return {
+        "t": np.arange(n, dtype=np.float64) * sc.dt_s,
+        "theta_b": theta_b,
+        "dv_b": dv_b,
+        "gyro": out.gyro,
+        "accel": out.accel,
+        "flags": out.flags,
+    }
