@@ -144,7 +144,7 @@ pub fn fit_noise_model(taus: &[f64], adev: &[f64], edf: Option<&[f64]>, enabled:
     // from the model curve, which does not depend on each point's own scatter.
     for _ in 0..3 {
         let model: Vec<f64> = taus.iter().map(|&t| (0..5).map(|j| c[j] * t.powi(TERM_EXPONENTS[j])).sum()).collect();
-        if model.iter().any(|&v| !(v > 0.0)) {
+        if model.iter().any(|&v| v.is_nan() || v <= 0.0) {
             break;
         }
         c = nnls_exhaustive(taus, adev, edf, enabled, Some(&model));
@@ -177,7 +177,7 @@ fn nnls_exhaustive(taus: &[f64], adev: &[f64], edf: Option<&[f64]>, enabled: [bo
             continue;
         }
         let Some(sol) = lstsq(&a, &b, &cols) else { continue };
-        if sol.iter().any(|&v| !(v > 0.0)) {
+        if sol.iter().any(|&v| v.is_nan() || v <= 0.0) {
             continue;
         }
         let mut c = [0.0; 5];
