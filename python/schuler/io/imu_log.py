@@ -1,0 +1,654 @@
+"""IMU logs: CSV or Parquet files of gyro/accelerometer increments or sampled rates.
+
+The format (columns, units, time base, the epoch row, gap rule) is specified in
+``docs/file_formats.md``. In short:
+
+* ``t`` (s, strictly increasing, any epoch); body axes forward-right-down;
+* increments ``dtheta_x, dtheta_y, dtheta_z`` (rad) and ``dv_x, dv_y, dv_z`` (m/s) over the
+  interval ``(t_{k-1}, t_k]`` ending at the row's ``t``; the first data row is the *epoch row*:
+  it gives the start time and its increment fields are empty or 0 (the trajectory generator's
+  spelling ``theta_x ...`` is accepted too); optional sub-sample columns ``dtheta0_x ...``;
+* or rates ``w_x, w_y, w_z`` (rad/s) and ``f_x, f_y, f_z`` (m/s²) sampled at ``t`` (every row);
+* optional ``alt_aiding`` (m, height above the ellipsoid at ``t``) for the altimeter-damped
+  vertical channel, and optional truth columns ``lat, lon, alt, v_n, v_e, v_d, roll, pitch,
+  yaw, q0..q3`` (rad, m, m/s).
+
+Reading streams the file in chunks (Parquet row batches, Arrow's CSV block reader), so memory
+stays bounded whatever the length. Every defect is refused with :class:`ImuLogError` naming the
+column and the data row (1-based, the header not counted; for CSV also the file line): missing
+columns, empty or unparseable values, NaN/inf, non-increasing time, gaps. Nothing is dropped.
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import math
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.csv as pacsv
+import pyarrow.parquet as pq
+
+from schuler._validate import FloatArray, as_array
+from schuler.errors import SchulerError
+from schuler.io._tables import (
+    Format,
+    TableWriter,
+    file_format,
+    normalize_unit,
+    parquet_units,
+    read_csv_preamble,
+)
+
+__all__ = [
+    "AXES",
+    "GAP_FACTOR",
+    "TRUTH_COLUMNS",
+    "COLUMN_UNITS",
+    "ImuLogError",
+    "ImuChunk",
+    "ImuLog",
+    "ImuLogReader",
+    "open_imu_log",
+    "read_imu_log",
+    "write_imu_log",
+]
+
+AXES = ("x", "y", "z")
+#: A time step longer than GAP_FACTOR x the nominal interval is a gap.
+GAP_FACTOR = 1.5
+#: Default rows per chunk when streaming.
+CHUNK_ROWS = 65_536
+#: Optional truth columns (SI, rad), as written by ``schuler trajectory``.
+TRUTH_COLUMNS = ("lat", "lon", "alt", "v_n", "v_e", "v_d", "roll", "pitch", "yaw", "q0", "q1", "q2", "q3")
+_TRUTH_UNITS = {"lat": "rad", "lon": "rad", "alt": "m", "v_n": "m/s", "v_e": "m/s", "v_d": "m/s",
+                "roll": "rad", "pitch": "rad", "yaw": "rad", "q0": "1", "q1": "1", "q2": "1", "q3": "1"}
+_PREFIX_UNITS = {"dtheta": "rad", "theta": "rad", "dv": "m/s", "w": "rad/s", "f": "m/s^2"}
+#: Units of the columns the reader knows (checked against any declared unit).
+COLUMN_UNITS: dict[str, str] = {"t": "s", "alt_aiding": "m", **_TRUTH_UNITS}
+for _p, _u in _PREFIX_UNITS.items():
+    for _a in AXES:
+        COLUMN_UNITS[f"{_p}_{_a}"] = _u
+
+Source = Literal["increments", "rates"]
+
+
+class ImuLogError(SchulerError, ValueError):
+    """A defective IMU log. ``row`` is the 1-based data row (header not counted) or ``None``;
+    ``column`` the offending column or ``None``."""
+
+    def __init__(self, path: Path, message: str, *, row: int | None = None, column: str | None = None) -> None:
+        super().__init__(f"{path}: {message}")
+        self.path = path
+        self.row = row
+        self.column = column
+
+
+def _unit_of(column: str) -> str | None:
+    if column in COLUMN_UNITS:
+        return COLUMN_UNITS[column]
+    head, _, axis = column.rpartition("_")
+    prefix = head.rstrip("0123456789")
+    if axis in AXES and prefix in ("dtheta", "theta", "dv") and head[len(prefix) :].isdigit():
+        return _PREFIX_UNITS[prefix]
+    return None
+
+
+def _triplet(prefix: str, sub: int | None = None) -> list[str]:
+    s = "" if sub is None else str(sub)
+    return [f"{prefix}{s}_{a}" for a in AXES]
+
+
+@dataclass
+class ImuChunk:
+    """A run of consecutive intervals of a log (``m`` intervals).
+
+    Attributes
+    ----------
+    first_row : int
+        Data row (1-based) whose ``t`` ends the first interval of the chunk (>= 2).
+    t : ndarray, shape (m,)
+        End time of each interval, s (the log's time base).
+    dt : ndarray, shape (m,)
+        Interval lengths ``t_k - t_{k-1}``, s.
+    theta_b, dv_b : ndarray, shape (m, 3) or (m, k, 3) with sub-samples, or None
+        Gyro (rad) and accelerometer (m/s) increments over each interval (increment logs).
+    w_ib_b, f_ib_b : ndarray, shape (m + 1, 3), or None
+        Sampled rates (rad/s, m/s²) at the m + 1 interval boundaries (rate logs): row 0 is the
+        sample at the start of the first interval (the last sample of the previous chunk).
+    alt_aiding : ndarray, shape (m,), or None
+        Altimeter height at each interval end, m.
+    truth : dict of ndarray, shape (m,)
+        Truth columns at each interval end (SI, rad).
+    """
+
+    first_row: int
+    t: FloatArray
+    dt: FloatArray
+    theta_b: FloatArray | None = None
+    dv_b: FloatArray | None = None
+    w_ib_b: FloatArray | None = None
+    f_ib_b: FloatArray | None = None
+    alt_aiding: FloatArray | None = None
+    truth: dict[str, FloatArray] = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+
+@dataclass
+class ImuLog:
+    """A whole log in memory (:func:`read_imu_log`): n + 1 rows, n intervals.
+
+    ``t`` (n+1,) s; ``dt`` (n,) s; ``theta_b``/``dv_b`` (n, 3) or (n, k, 3) rad, m/s over each
+    interval, or ``w_ib_b``/``f_ib_b`` (n+1, 3) rad/s, m/s² at every row; ``alt_aiding`` (n,)
+    m at the interval ends; ``truth`` columns (n+1,) at every row; ``source`` says which input
+    set was read; ``units`` the declared units; ``columns`` the file's columns."""
+
+    t: FloatArray
+    dt: FloatArray
+    source: Source
+    theta_b: FloatArray | None
+    dv_b: FloatArray | None
+    w_ib_b: FloatArray | None
+    f_ib_b: FloatArray | None
+    alt_aiding: FloatArray | None
+    truth: dict[str, FloatArray]
+    units: dict[str, str]
+    columns: tuple[str, ...]
+
+    def __len__(self) -> int:
+        return int(self.dt.shape[0])
+
+
+class ImuLogReader:
+    """Streaming reader of an IMU log (CSV or Parquet by suffix); iterate for :class:`ImuChunk`.
+
+    Parameters
+    ----------
+    path : str or Path
+        ``.csv`` or ``.parquet`` / ``.pq`` file.
+    source : {"increments", "rates"} or None
+        Which input set to read when the file holds both; ``None`` prefers increments.
+    subsamples : int
+        Sub-samples per interval (k >= 2 reads the columns ``dtheta{j}_x ...``/``dv{j}_x ...``,
+        j = 0..k-1, increment logs only).
+    allow_gaps : bool
+        Accept intervals longer than ``GAP_FACTOR`` x the nominal interval (the median of the
+        intervals of the first chunk) instead of refusing them.
+    chunk_rows : int
+        Rows per chunk (Parquet batches; CSV blocks are sized to about this many rows).
+
+    The constructor reads only the header / schema: missing columns, conflicting column sets
+    and wrong declared units are refused at once; row defects when the chunk is read.
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        source: Source | None = None,
+        subsamples: int = 1,
+        allow_gaps: bool = False,
+        chunk_rows: int = CHUNK_ROWS,
+    ) -> None:
+        self.path = Path(path)
+        self.format: Format = file_format(self.path)
+        if source not in (None, "increments", "rates"):
+            raise ValueError(f"`source` must be 'increments', 'rates' or None, got {source!r}")
+        if not (isinstance(subsamples, int) and subsamples >= 1):
+            raise ValueError(f"`subsamples` must be an integer >= 1, got {subsamples!r}")
+        if not (isinstance(chunk_rows, int) and chunk_rows >= 2):
+            raise ValueError(f"`chunk_rows` must be an integer >= 2, got {chunk_rows!r}")
+        self.allow_gaps = bool(allow_gaps)
+        self.chunk_rows = chunk_rows
+        self.subsamples = subsamples
+        if not self.path.is_file():
+            raise ImuLogError(self.path, "no such file")
+        self._lines_before_data = 0
+        self.num_rows: int | None = None
+        self.comments: tuple[str, ...] = ()
+        if self.format == "csv":
+            try:
+                pre = read_csv_preamble(self.path)
+            except (ValueError, UnicodeDecodeError) as exc:
+                raise ImuLogError(self.path, f"cannot read the CSV header: {exc}") from None
+            if pre is None:
+                raise ImuLogError(self.path, "the file is empty (no header row and no data rows)")
+            self.columns: tuple[str, ...] = pre.columns
+            self.units = dict(pre.units)
+            self.comments = pre.comments
+            self._lines_before_data = pre.lines_before_data
+        else:
+            try:
+                pf = pq.ParquetFile(self.path)
+            except (pa.ArrowException, OSError) as exc:
+                raise ImuLogError(self.path, f"not a readable Parquet file: {exc}") from None
+            self._schema = pf.schema_arrow
+            self.columns = tuple(self._schema.names)
+            self.units = parquet_units(self._schema)
+            self.num_rows = pf.metadata.num_rows
+            for f in self._schema:
+                if f.name in self.columns and not (pa.types.is_floating(f.type) or pa.types.is_integer(f.type) or pa.types.is_null(f.type)):
+                    if _unit_of(f.name) is not None or f.name == "t":
+                        raise ImuLogError(self.path, f"column {f.name!r} has type {f.type}; numbers (float64) expected", column=f.name)
+        dup = sorted({c for c in self.columns if self.columns.count(c) > 1})
+        if dup:
+            raise ImuLogError(self.path, f"duplicate column names {dup}", column=dup[0])
+        self._choose_columns(source)
+        self._check_units()
+        self._nominal_dt: float | None = None
+
+    # -- header checks -------------------------------------------------------------------
+    def _choose_columns(self, source: Source | None) -> None:
+        cols = set(self.columns)
+        have = {p: all(c in cols for c in _triplet(p)) for p in ("dtheta", "theta", "dv", "w", "f")}
+        inc_gyro = [p for p in ("dtheta", "theta") if have[p]]
+        if len(inc_gyro) == 2:
+            raise ImuLogError(self.path, "both dtheta_x/y/z and theta_x/y/z are present; keep one spelling of the gyro increments")
+        has_inc = bool(inc_gyro) and have["dv"]
+        has_rate = have["w"] and have["f"]
+        accepted = ("accepted column sets: increments {t, dtheta_x, dtheta_y, dtheta_z, dv_x, dv_y, dv_z} "
+                    "(or theta_x/y/z for dtheta_x/y/z), or rates {t, w_x, w_y, w_z, f_x, f_y, f_z}")
+        if "t" not in cols:
+            raise ImuLogError(self.path, f"missing column 't' (time, s); {accepted}; the file has {list(self.columns)}", column="t")
+        want: Source
+        if source == "increments" or (source is None and has_inc):
+            want = "increments"
+        elif source == "rates" or (source is None and has_rate):
+            want = "rates"
+        else:
+            # Name what is missing from the closest set.
+            gyro = inc_gyro[0] if inc_gyro else "dtheta"
+            inc_missing = [c for c in _triplet(gyro) + _triplet("dv") if c not in cols]
+            rate_missing = [c for c in _triplet("w") + _triplet("f") if c not in cols]
+            raise ImuLogError(
+                self.path,
+                f"missing columns: {inc_missing} for increments, or {rate_missing} for rates; {accepted}; the file has {list(self.columns)}",
+                column=(inc_missing if len(inc_missing) <= len(rate_missing) else rate_missing)[0],
+            )
+        if want == "increments" and not has_inc:
+            gyro = inc_gyro[0] if inc_gyro else "dtheta"
+            missing = [c for c in _triplet(gyro) + _triplet("dv") if c not in cols]
+            raise ImuLogError(self.path, f"missing columns {missing} for source='increments'; {accepted}", column=missing[0])
+        if want == "rates" and not has_rate:
+            missing = [c for c in _triplet("w") + _triplet("f") if c not in cols]
+            raise ImuLogError(self.path, f"missing columns {missing} for source='rates'; {accepted}", column=missing[0])
+        self.source: Source = want
+        k = self.subsamples
+        if want == "increments":
+            self.gyro_prefix = inc_gyro[0]
+            if k == 1:
+                self._gyro_cols = _triplet(self.gyro_prefix)
+                self._accel_cols = _triplet("dv")
+            else:
+                self._gyro_cols = [c for j in range(k) for c in _triplet(self.gyro_prefix, j)]
+                self._accel_cols = [c for j in range(k) for c in _triplet("dv", j)]
+                missing = [c for c in self._gyro_cols + self._accel_cols if c not in cols]
+                if missing:
+                    raise ImuLogError(self.path, f"subsamples={k} needs the sub-sample columns {missing}", column=missing[0])
+        else:
+            if k != 1:
+                raise ImuLogError(self.path, f"subsamples={k} needs increment sub-sample columns; a rate log has one sample per row")
+            self.gyro_prefix = "w"
+            self._gyro_cols = _triplet("w")
+            self._accel_cols = _triplet("f")
+        self.has_alt_aiding = "alt_aiding" in cols
+        self.truth_columns: tuple[str, ...] = tuple(c for c in TRUTH_COLUMNS if c in cols)
+        self._needed = ["t", *self._gyro_cols, *self._accel_cols]
+        if self.has_alt_aiding:
+            self._needed.append("alt_aiding")
+        self._needed.extend(self.truth_columns)
+        self.ignored_columns: tuple[str, ...] = tuple(c for c in self.columns if c not in self._needed)
+
+    def _check_units(self) -> None:
+        for col, declared in self.units.items():
+            if col not in self._needed:
+                continue
+            expected = _unit_of(col)
+            if expected is not None and normalize_unit(declared) != normalize_unit(expected):
+                raise ImuLogError(self.path, f"column {col!r} is declared in {declared!r}, but the format requires {expected!r}", column=col)
+
+    # -- row reading ---------------------------------------------------------------------
+    def _where(self, row: int) -> str:
+        """``data row N`` (1-based), with the file line for CSV."""
+        if self.format == "csv":
+            return f"data row {row} (line {row + self._lines_before_data})"
+        return f"data row {row}"
+
+    def _raw_batches(self) -> Iterator[tuple[int, dict[str, pa.Array]]]:
+        """(0-based index of the first row, {column: Arrow array}) per batch."""
+        start = 0
+        if self.format == "parquet":
+            pf = pq.ParquetFile(self.path)
+            try:
+                for b in pf.iter_batches(batch_size=self.chunk_rows, columns=self._needed):
+                    yield start, {c: b.column(c) for c in self._needed}
+                    start += b.num_rows
+            except pa.ArrowException as exc:
+                raise ImuLogError(self.path, f"cannot read the Parquet data after {self._where(start)}: {exc}", row=start + 1) from None
+            return
+        types = {c: (pa.float64() if c in self._needed else pa.string()) for c in self.columns}
+        ro = pacsv.ReadOptions(
+            skip_rows=self._lines_before_data,
+            column_names=list(self.columns),
+            block_size=max(1 << 16, self.chunk_rows * 16 * len(self.columns)),
+            use_threads=True,
+        )
+        co = pacsv.ConvertOptions(column_types=types, null_values=[""], strings_can_be_null=False,
+                                  include_columns=self._needed)
+        po = pacsv.ParseOptions(ignore_empty_lines=False)
+        try:
+            reader = pacsv.open_csv(self.path, read_options=ro, convert_options=co, parse_options=po)
+            for b in reader:
+                yield start, {c: b.column(c) for c in self._needed}
+                start += b.num_rows
+        except pa.ArrowInvalid as exc:
+            self._diagnose_csv(start, str(exc))
+
+    def _diagnose_csv(self, rows_done: int, arrow_message: str) -> None:
+        """Finds the first malformed row at or after data row ``rows_done + 1`` (slow path,
+        only on failure) and raises an error naming it."""
+        index = {c: i for i, c in enumerate(self.columns)}
+        with self.path.open("r", encoding="utf-8", newline="") as fh:
+            lines = itertools.islice(fh, self._lines_before_data + rows_done, None)
+            for k, line in enumerate(lines):
+                row = rows_done + 1 + k
+                fields = next(csv.reader([line]), [])
+                if len(fields) != len(self.columns):
+                    raise ImuLogError(self.path, f"{self._where(row)} has {len(fields)} fields, the header has {len(self.columns)}: {line.rstrip()!r}", row=row)
+                for c in self._needed:
+                    v = fields[index[c]]
+                    if v == "":
+                        continue
+                    try:
+                        pa.array([v]).cast(pa.float64())
+                    except pa.ArrowInvalid:
+                        raise ImuLogError(self.path, f"column {c!r} at {self._where(row)}: cannot parse {v!r} as a number", row=row, column=c) from None
+        raise ImuLogError(self.path, f"cannot parse the CSV data after {self._where(rows_done)}: {arrow_message}", row=rows_done + 1)
+
+    def _numeric(self, start: int, raw: dict[str, pa.Array], epoch_nullable: Sequence[str]) -> dict[str, FloatArray]:
+        """float64 NumPy columns; refuses nulls (empty fields) except in ``epoch_nullable`` on
+        data row 1, and NaN/inf, naming the first offending row and column."""
+        out: dict[str, FloatArray] = {}
+        first_bad: tuple[int, str, str] | None = None
+        for c in self._needed:
+            a = raw[c]
+            if isinstance(a, pa.ChunkedArray):
+                a = a.combine_chunks()
+            if pa.types.is_null(a.type):
+                a = pa.nulls(len(a), pa.float64())
+            elif not pa.types.is_float64(a.type):
+                a = a.cast(pa.float64())
+            valid = a.is_valid().to_numpy(zero_copy_only=False)
+            vals = a.fill_null(0.0).to_numpy(zero_copy_only=False).astype(np.float64, copy=False) if a.null_count else a.to_numpy(zero_copy_only=False)
+            bad_null = ~valid
+            if start == 0 and c in epoch_nullable and len(bad_null):
+                bad_null = bad_null.copy()
+                bad_null[0] = False
+                if not valid[0]:
+                    vals = vals.copy()
+                    vals[0] = math.nan if c == "alt_aiding" else 0.0
+            if bad_null.any():
+                i = int(np.argmax(bad_null))
+                if first_bad is None or start + i + 1 < first_bad[0]:
+                    first_bad = (start + i + 1, c, "is empty (null); every value is required")
+            check = vals if not (start == 0 and c == "alt_aiding") else vals[1:]
+            fin = np.isfinite(check)
+            if not fin.all():
+                i = int(np.argmin(fin)) + (0 if check is vals else 1)
+                if first_bad is None or start + i + 1 < first_bad[0]:
+                    first_bad = (start + i + 1, c, f"is {vals[i]!r}; values must be finite")
+            out[c] = vals
+        if first_bad is not None:
+            row, c, what = first_bad
+            raise ImuLogError(self.path, f"column {c!r} at {self._where(row)} {what}", row=row, column=c)
+        return out
+
+    def _check_epoch_row(self, cols: dict[str, FloatArray]) -> None:
+        if self.source != "increments":
+            return
+        for c in self._gyro_cols + self._accel_cols:
+            if cols[c][0] != 0.0:
+                raise ImuLogError(
+                    self.path,
+                    f"column {c!r} at {self._where(1)} is {cols[c][0]!r}, but data row 1 is the epoch row: the increments of a row cover "
+                    "the interval ending at its t, so the first row only gives the start time and its increment fields must be "
+                    "empty or 0 (prepend a row with the start time and zero increments)",
+                    row=1,
+                    column=c,
+                )
+
+    def _check_time(self, start: int, t_prev: float | None, t: FloatArray) -> FloatArray:
+        """dt of every row of the batch (against the previous row); refuses non-increasing time
+        and gaps. Returns dt aligned with ``t`` (NaN for data row 1)."""
+        full = t if t_prev is None else np.concatenate(([t_prev], t))
+        dt = np.diff(full)
+        offset = 2 if t_prev is None else 1  # data row (1-based) of dt[0] minus start
+        bad = ~(dt > 0.0)
+        if bad.any():
+            i = int(np.argmax(bad))
+            row = start + i + offset
+            a, b = full[i], full[i + 1]
+            kind = "repeated" if a == b else "goes backwards"
+            raise ImuLogError(
+                self.path,
+                f"time must increase strictly: t = {b!r} s at {self._where(row)} follows t = {a!r} s at {self._where(row - 1)} ({kind})",
+                row=row,
+                column="t",
+            )
+        if self._nominal_dt is None and dt.size:
+            self._nominal_dt = float(np.median(dt))
+        if not self.allow_gaps and self._nominal_dt is not None and dt.size:
+            limit = GAP_FACTOR * self._nominal_dt
+            gap = dt > limit
+            if gap.any():
+                i = int(np.argmax(gap))
+                row = start + i + offset
+                raise ImuLogError(
+                    self.path,
+                    f"gap at {self._where(row)}: t jumps from {full[i]!r} s ({self._where(row - 1)}) to {full[i + 1]!r} s, "
+                    f"dt = {dt[i]!r} s is more than {GAP_FACTOR} x the nominal interval {self._nominal_dt!r} s "
+                    "(median of the first chunk); pass allow_gaps=True (--allow-gaps) to accept it",
+                    row=row,
+                    column="t",
+                )
+        return dt if t_prev is not None else np.concatenate(([math.nan], dt))
+
+    def __iter__(self) -> Iterator[ImuChunk]:
+        self._nominal_dt = None
+        k = self.subsamples
+        epoch_nullable = [*self._gyro_cols, *self._accel_cols] if self.source == "increments" else []
+        if self.has_alt_aiding:
+            epoch_nullable.append("alt_aiding")
+        t_prev: float | None = None
+        carry_w: FloatArray | None = None
+        carry_f: FloatArray | None = None
+        seen = 0
+        for start, raw in self._raw_batches():
+            n = len(raw["t"])
+            if n == 0:
+                continue
+            cols = self._numeric(start, raw, epoch_nullable)
+            if start == 0:
+                self._check_epoch_row(cols)
+            dt = self._check_time(start, t_prev, cols["t"])
+            seen = start + n
+            sl = slice(1, None) if start == 0 else slice(None)
+            t_end = cols["t"][sl]
+            t_prev = float(cols["t"][-1])
+            g = np.column_stack([cols[c] for c in self._gyro_cols])
+            a = np.column_stack([cols[c] for c in self._accel_cols])
+            chunk = ImuChunk(first_row=start + (2 if start == 0 else 1), t=t_end, dt=dt[sl])
+            if self.source == "increments":
+                g, a = g[sl], a[sl]
+                shape = (len(t_end), 3) if k == 1 else (len(t_end), k, 3)
+                chunk.theta_b, chunk.dv_b = g.reshape(shape), a.reshape(shape)
+            else:
+                if carry_w is not None and carry_f is not None:
+                    g, a = np.vstack([carry_w, g]), np.vstack([carry_f, a])
+                carry_w, carry_f = g[-1:], a[-1:]
+                chunk.w_ib_b, chunk.f_ib_b = g, a
+            if self.has_alt_aiding:
+                chunk.alt_aiding = cols["alt_aiding"][sl]
+            chunk.truth = {c: cols[c][sl] for c in self.truth_columns}
+            if start == 0:
+                self.epoch = {"t": float(cols["t"][0]), **{c: float(cols[c][0]) for c in self.truth_columns}}
+            if len(chunk):
+                yield chunk
+        if seen == 0:
+            raise ImuLogError(self.path, "the file has a header but no data rows")
+        if seen == 1:
+            raise ImuLogError(self.path, "the file has a single data row (the epoch row); at least 2 rows (one interval) are needed", row=1)
+
+    def end_time_hint(self) -> float | None:
+        """``t`` of the last data row, cheaply, for progress display: from the last line of a
+        CSV file or the last row group of a Parquet file; ``None`` if it cannot be read. Not
+        checked: the rows are checked when read."""
+        try:
+            if self.format == "parquet":
+                pf = pq.ParquetFile(self.path)
+                if pf.num_row_groups == 0:
+                    return None
+                col = pf.read_row_group(pf.num_row_groups - 1, columns=["t"]).column("t")
+                return float(col[len(col) - 1].as_py()) if len(col) else None
+            index = self.columns.index("t")
+            with self.path.open("rb") as fh:
+                fh.seek(0, 2)
+                size = fh.tell()
+                fh.seek(max(0, size - 65536))
+                tail = fh.read().decode("utf-8", errors="replace").splitlines()
+            for line in reversed(tail):
+                if line.strip():
+                    return float(next(csv.reader([line]))[index])
+        except (ValueError, IndexError, TypeError, OSError, pa.ArrowException):
+            return None
+        return None
+
+    def read_epoch(self) -> dict[str, float]:
+        """``t`` and the truth columns of data row 1 (reads the first chunk only)."""
+        for _ in self:
+            break
+        if not hasattr(self, "epoch"):
+            raise ImuLogError(self.path, "the file has a header but no data rows")
+        return dict(self.epoch)
+
+
+def open_imu_log(path: str | Path, **kwargs: Any) -> ImuLogReader:
+    """A streaming :class:`ImuLogReader` (see its parameters)."""
+    return ImuLogReader(path, **kwargs)
+
+
+def read_imu_log(path: str | Path, **kwargs: Any) -> ImuLog:
+    """Reads and checks a whole IMU log into memory (small logs, tests); keyword arguments as
+    :class:`ImuLogReader`. Raises :class:`ImuLogError` for a defective file."""
+    r = ImuLogReader(path, **kwargs)
+    chunks = list(r)
+    cat = lambda xs: np.concatenate(xs) if xs else np.empty(0)  # noqa: E731
+    t = np.concatenate(([r.epoch["t"]], cat([c.t for c in chunks])))
+    truth = {c: np.concatenate(([r.epoch[c]], cat([ch.truth[c] for ch in chunks]))) for c in r.truth_columns}
+    theta = dv = w = f = None
+    if r.source == "increments":
+        theta = np.concatenate([c.theta_b for c in chunks if c.theta_b is not None])
+        dv = np.concatenate([c.dv_b for c in chunks if c.dv_b is not None])
+    else:
+        w = np.concatenate([chunks[0].w_ib_b[:1]] + [c.w_ib_b[1:] for c in chunks])  # type: ignore[index]
+        f = np.concatenate([chunks[0].f_ib_b[:1]] + [c.f_ib_b[1:] for c in chunks])  # type: ignore[index]
+    alt = cat([c.alt_aiding for c in chunks]) if r.has_alt_aiding else None  # type: ignore[misc]
+    return ImuLog(t=t, dt=cat([c.dt for c in chunks]), source=r.source, theta_b=theta, dv_b=dv, w_ib_b=w, f_ib_b=f,
+                  alt_aiding=alt, truth=truth, units=dict(r.units), columns=r.columns)
+
+
+def write_imu_log(
+    path: str | Path,
+    *,
+    t: Any,
+    theta_b: Any = None,
+    dv_b: Any = None,
+    w_ib_b: Any = None,
+    f_ib_b: Any = None,
+    alt_aiding: Any = None,
+    extra: Mapping[str, Any] | None = None,
+    extra_units: Mapping[str, str] | None = None,
+    comments: Sequence[str] = (),
+    metadata: Mapping[str, str] | None = None,
+) -> Path:
+    """Writes an IMU log (CSV or Parquet by suffix) in the format of ``docs/file_formats.md``.
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        Row times, s, strictly increasing.
+    theta_b, dv_b : array_like, shape (N - 1, 3)
+        Gyro (rad) and accelerometer (m/s) increments over ``(t_{k-1}, t_k]``, k = 1..N-1;
+        written as ``dtheta_*``/``dv_*`` with the epoch row 0 holding zeros. Or:
+    w_ib_b, f_ib_b : array_like, shape (N, 3)
+        Rates (rad/s) and specific forces (m/s²) sampled at ``t``, written as ``w_*``/``f_*``.
+    alt_aiding : array_like, shape (N,) or (N - 1,), optional
+        Altimeter height, m; with N - 1 values (the interval ends) row 0 is left empty.
+    extra : mapping of name -> array_like (N,), optional
+        Further columns (e.g. truth ``lat``, ``lon`` in rad), written after the others, in
+        their own dtype (float64, or e.g. uint8 flags).
+    extra_units : mapping of name -> unit, optional
+        Units of extra columns the format does not know (known ones get theirs).
+    comments, metadata
+        CSV ``#`` comment lines / Parquet schema metadata (``metadata`` goes to both).
+    """
+    tt = as_array("t", t)
+    if tt.ndim != 1 or tt.size < 2:
+        raise ValueError(f"`t` must have shape (N,) with N >= 2, got {tt.shape}")
+    if not np.all(np.diff(tt) > 0):
+        i = int(np.argmax(~(np.diff(tt) > 0)))
+        raise ValueError(f"`t` must increase strictly, got t[{i + 1}] = {tt[i + 1]!r} after t[{i}] = {tt[i]!r}")
+    n = tt.size
+    cols: dict[str, Any] = {"t": tt}
+    inc = theta_b is not None or dv_b is not None
+    rate = w_ib_b is not None or f_ib_b is not None
+    if inc == rate:
+        raise ValueError("give either `theta_b` and `dv_b` (increments) or `w_ib_b` and `f_ib_b` (rates)")
+    if inc:
+        if theta_b is None or dv_b is None:
+            raise ValueError("increments need both `theta_b` (rad) and `dv_b` (m/s)")
+        for name, prefix, v in (("theta_b", "dtheta", theta_b), ("dv_b", "dv", dv_b)):
+            arr = as_array(name, v, (3,))
+            if arr.shape != (n - 1, 3):
+                raise ValueError(f"`{name}` must have shape (N - 1, 3) = ({n - 1}, 3) for N = {n} times, got {arr.shape}")
+            full = np.vstack([np.zeros((1, 3)), arr])
+            for i, c in enumerate(_triplet(prefix)):
+                cols[c] = full[:, i]
+    else:
+        if w_ib_b is None or f_ib_b is None:
+            raise ValueError("rates need both `w_ib_b` (rad/s) and `f_ib_b` (m/s²)")
+        for name, prefix, v in (("w_ib_b", "w", w_ib_b), ("f_ib_b", "f", f_ib_b)):
+            arr = as_array(name, v, (3,))
+            if arr.shape != (n, 3):
+                raise ValueError(f"`{name}` must have shape (N, 3) = ({n}, 3), got {arr.shape}")
+            for i, c in enumerate(_triplet(prefix)):
+                cols[c] = arr[:, i]
+    if alt_aiding is not None:
+        alt = as_array("alt_aiding", alt_aiding)
+        if alt.shape == (n,):
+            cols["alt_aiding"] = alt
+        elif alt.shape == (n - 1,):
+            cols["alt_aiding"] = pa.array(np.concatenate(([0.0], alt)), mask=np.arange(n) == 0, type=pa.float64())
+        else:
+            raise ValueError(f"`alt_aiding` must have shape (N,) or (N - 1,) = ({n},) or ({n - 1},), got {alt.shape}")
+    for name, v in (extra or {}).items():
+        if name in cols:
+            raise ValueError(f"extra column {name!r} clashes with a log column")
+        arr = np.asarray(v)
+        if arr.shape != (n,):
+            raise ValueError(f"extra column {name!r} must have shape ({n},), got {arr.shape}")
+        cols[name] = arr
+    units = {c: u for c in cols if (u := _unit_of(c)) is not None}
+    for c, u in (extra_units or {}).items():
+        units.setdefault(c, u)
+    dtypes = {c: np.asarray(v).dtype for c, v in cols.items() if not isinstance(v, pa.Array) and np.asarray(v).dtype != np.float64}
+    with TableWriter(path, list(cols), units=units, comments=comments, metadata=metadata, dtypes=dtypes) as w:
+        w.write(cols)
+    return Path(path)

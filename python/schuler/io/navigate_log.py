@@ -1,0 +1,218 @@
+"""Navigate an IMU log file into a solution file, chunk by chunk (for ``schuler navigate``).
+
+Glue only: the reader (:mod:`schuler.io.imu_log`) checks and streams the log, the streaming
+:class:`schuler.strapdown.Navigator` integrates each chunk (rates become increments by
+:func:`schuler.strapdown.increments_from_rates`, trapezoid), the
+:class:`~schuler.io.solution.SolutionWriter` writes the rows; truth errors come from
+:func:`schuler.earth.lla_to_ned` and the attitude functions. No navigation math here."""
+
+from __future__ import annotations
+
+import math
+import time
+import tomllib
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from schuler._validate import FloatArray
+from schuler.attitude import quat_conjugate, quat_from_euler, quat_multiply, rotvec_from_quat
+from schuler.earth import lla_to_ned
+from schuler.io.imu_log import ImuChunk, ImuLogReader, Source
+from schuler.io.solution import SolutionWriter
+
+__all__ = ["InitialState", "NavigationSummary", "load_initial_state", "navigate_log"]
+
+_INIT_KEYS = ("lat_deg", "lon_deg", "alt", "v_n", "v_e", "v_d", "roll_deg", "pitch_deg", "yaw_deg")
+
+
+@dataclass(frozen=True)
+class InitialState:
+    """Initial navigation state (SI, rad): geodetic ``lat``, ``lon`` (rad), ``alt`` (m),
+    ``v_n`` NED (m/s), Z-Y-X Euler ``roll, pitch, yaw`` (rad) of ``c_nb``."""
+
+    lat: float
+    lon: float
+    alt: float
+    v_n: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    roll: float = 0.0
+    pitch: float = 0.0
+    yaw: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("lat", "lon", "alt", "roll", "pitch", "yaw"):
+            if not math.isfinite(getattr(self, name)):
+                raise ValueError(f"initial `{name}` must be finite, got {getattr(self, name)}")
+        if not all(math.isfinite(v) for v in self.v_n):
+            raise ValueError(f"initial `v_n` must be finite, got {self.v_n}")
+        if abs(self.lat) > math.pi / 2:
+            raise ValueError(f"initial latitude must lie in [-90, 90] deg, got {math.degrees(self.lat)} deg")
+
+    def q_nb(self) -> FloatArray:
+        """``q_nb`` of the Euler angles (scalar first)."""
+        return np.asarray(quat_from_euler(roll=self.roll, pitch=self.pitch, yaw=self.yaw), dtype=np.float64)
+
+
+def load_initial_state(path: str | Path) -> dict[str, float]:
+    """Reads an init TOML: keys ``lat_deg, lon_deg`` (deg), ``alt`` (m), ``v_n, v_e, v_d``
+    (m/s), ``roll_deg, pitch_deg, yaw_deg`` (deg), at the top level or in an ``[init]`` table.
+    Unknown keys and non-numbers are refused naming the key."""
+    p = Path(path)
+    with p.open("rb") as fh:
+        data = tomllib.load(fh)
+    if set(data) == {"init"} and isinstance(data["init"], dict):
+        data = data["init"]
+    out: dict[str, float] = {}
+    for k, v in data.items():
+        if k not in _INIT_KEYS:
+            raise ValueError(f"{p}: unknown key {k!r}; accepted keys: {', '.join(_INIT_KEYS)}")
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise ValueError(f"{p}: key {k!r} must be a finite number, got {v!r}")
+        out[k] = float(v)
+    return out
+
+
+@dataclass
+class NavigationSummary:
+    """What a run did: counts, times and the final state (SI, rad), and truth errors when the
+    log carries truth columns (``None`` otherwise)."""
+
+    intervals: int = 0
+    rows_written: int = 0
+    t_start: float = math.nan
+    t_end: float = math.nan
+    wall_s: float = 0.0
+    source: str = ""
+    alt_aiding: bool = False
+    final: dict[str, Any] = field(default_factory=dict)
+    ignored_columns: tuple[str, ...] = ()
+    final_horizontal_error: float | None = None
+    final_vertical_error: float | None = None
+    final_velocity_error: float | None = None
+    final_attitude_error: float | None = None
+    max_horizontal_error: float | None = None
+
+    @property
+    def duration(self) -> float:
+        return self.t_end - self.t_start
+
+
+def _truth_q(truth: dict[str, FloatArray], mask: Any) -> FloatArray | None:
+    if all(f"q{i}" in truth for i in range(4)):
+        return np.column_stack([truth[f"q{i}"][mask] for i in range(4)])
+    if all(c in truth for c in ("roll", "pitch", "yaw")):
+        return np.asarray(quat_from_euler(roll=truth["roll"][mask], pitch=truth["pitch"][mask], yaw=truth["yaw"][mask])).reshape(-1, 4)
+    return None
+
+
+def navigate_log(
+    imu_path: str | Path,
+    out_path: str | Path,
+    *,
+    init: InitialState | None = None,
+    init_from_truth: bool = False,
+    frame: str = "ned",
+    coning: str = "two_sample",
+    subsamples: int = 1,
+    source: Source | None = None,
+    use_alt_aiding: bool = True,
+    altimeter_tau: float = 100.0,
+    allow_gaps: bool = False,
+    output_every: int = 1,
+    quaternion: bool = True,
+    chunk_rows: int = 65_536,
+    progress: Callable[[float, int], None] | None = None,
+) -> NavigationSummary:
+    """Navigates the log at ``imu_path`` and writes the solution to ``out_path``.
+
+    The initial row of the solution is the initial state at the log's first ``t``; then every
+    ``output_every``-th interval, stamped with the log's ``t`` of that row. ``init`` gives the
+    initial state, or ``init_from_truth`` takes it from the truth columns of data row 1.
+    With an ``alt_aiding`` column (and ``use_alt_aiding``) the vertical channel is damped by the
+    third-order altimeter loop of time constant ``altimeter_tau`` (s); otherwise it is free.
+    ``progress(t, intervals_done)`` is called after each chunk. Raises
+    :class:`~schuler.io.ImuLogError` for a defective log (naming the row) and ``ValueError``
+    for bad options.
+    """
+    wall0 = time.perf_counter()
+    reader = ImuLogReader(imu_path, source=source, subsamples=subsamples, allow_gaps=allow_gaps, chunk_rows=chunk_rows)
+    if output_every < 1:
+        raise ValueError(f"`output_every` must be >= 1, got {output_every}")
+    epoch = reader.read_epoch()
+    if init_from_truth:
+        missing = [c for c in ("lat", "lon", "alt", "v_n", "v_e", "v_d", "roll", "pitch", "yaw") if c not in epoch]
+        if missing:
+            raise ValueError(f"--init-from-truth needs the truth columns {missing} in {reader.path}")
+        init = InitialState(epoch["lat"], epoch["lon"], epoch["alt"], (epoch["v_n"], epoch["v_e"], epoch["v_d"]),
+                            epoch["roll"], epoch["pitch"], epoch["yaw"])
+    if init is None:
+        raise ValueError("an initial state is required (init=..., or init_from_truth=True)")
+    from schuler.strapdown import Navigator, increments_from_rates
+
+    aided = reader.has_alt_aiding and use_alt_aiding
+    q0 = init.q_nb()
+    nav = Navigator(lat=init.lat, lon=init.lon, alt=init.alt, v_n=np.asarray(init.v_n), q_nb=q0, frame=frame,
+                    coning=coning, subsamples=subsamples, altimeter_tau=altimeter_tau if aided else None)
+    summary = NavigationSummary(t_start=epoch["t"], source=reader.source, alt_aiding=aided, ignored_columns=reader.ignored_columns)
+    comments = (
+        f"schuler navigate {reader.path.name}: frame={frame}, coning={coning}, subsamples={subsamples}, "
+        f"source={reader.source}, vertical={'altimeter tau=' + repr(altimeter_tau) + ' s' if aided else 'free'}, output_every={output_every}",
+    )
+    truth_ok = all(c in reader.truth_columns for c in ("lat", "lon", "alt"))
+    max_h = 0.0
+    with SolutionWriter(out_path, quaternion=quaternion, comments=comments) as writer:
+        first = nav.state()
+        writer.write(t=[epoch["t"]], lat=first.lat, lon=first.lon, alt=first.alt, v_n=first.v_n, q_nb=first.q_nb,
+                     roll=first.roll, pitch=first.pitch, yaw=first.yaw)
+        last_chunk: ImuChunk | None = None
+        for chunk in reader:
+            m = len(chunk)
+            if chunk.theta_b is not None and chunk.dv_b is not None:
+                theta, dv = chunk.theta_b.reshape(-1, 3), chunk.dv_b.reshape(-1, 3)
+            else:
+                theta, dv = increments_from_rates(chunk.dt, chunk.w_ib_b, chunk.f_ib_b, method="trapezoid")
+            steps_before = summary.intervals
+            res = nav.run(chunk.dt, theta, dv, altimeter=chunk.alt_aiding if aided else None, output_every=output_every)
+            mask = (steps_before + np.arange(1, m + 1)) % output_every == 0
+            if int(mask.sum()) != len(res):
+                raise RuntimeError(f"navigator returned {len(res)} rows for {int(mask.sum())} expected")  # internal invariant
+            if len(res):
+                writer.write(t=chunk.t[mask], lat=res.lat, lon=res.lon, alt=res.alt, v_n=res.v_n, q_nb=res.q_nb,
+                             roll=res.roll, pitch=res.pitch, yaw=res.yaw)
+                if truth_ok:
+                    d = np.asarray(lla_to_ned(res.lat, res.lon, res.alt, lat0=chunk.truth["lat"][mask],
+                                              lon0=chunk.truth["lon"][mask], alt0=chunk.truth["alt"][mask])).reshape(-1, 3)
+                    max_h = max(max_h, float(np.max(np.hypot(d[:, 0], d[:, 1]))))
+            summary.intervals += m
+            last_chunk = chunk
+            summary.t_end = float(chunk.t[-1])
+            if progress is not None:
+                progress(summary.t_end, summary.intervals)
+        summary.rows_written = writer.rows
+    fin = nav.state()
+    summary.final = {
+        "t": summary.t_end if last_chunk is not None else epoch["t"],
+        "lat": float(fin.lat[0]), "lon": float(fin.lon[0]), "alt": float(fin.alt[0]),
+        "v_n": np.asarray(fin.v_n[0], dtype=np.float64), "q_nb": np.asarray(fin.q_nb[0], dtype=np.float64),
+        "roll": float(fin.roll[0]), "pitch": float(fin.pitch[0]), "yaw": float(fin.yaw[0]),
+    }  # fmt: skip
+    if last_chunk is not None and truth_ok:
+        end = slice(len(last_chunk) - 1, None)
+        tr = {c: v[end] for c, v in last_chunk.truth.items()}
+        f = summary.final
+        d = np.asarray(lla_to_ned(f["lat"], f["lon"], f["alt"], lat0=tr["lat"][0], lon0=tr["lon"][0], alt0=tr["alt"][0])).reshape(3)
+        summary.final_horizontal_error = float(np.hypot(d[0], d[1]))
+        summary.final_vertical_error = float(-d[2])
+        summary.max_horizontal_error = max(max_h, summary.final_horizontal_error)
+        if all(c in tr for c in ("v_n", "v_e", "v_d")):
+            v_true = np.array([tr["v_n"][0], tr["v_e"][0], tr["v_d"][0]])
+            summary.final_velocity_error = float(np.linalg.norm(f["v_n"] - v_true))
+        q_true = _truth_q(last_chunk.truth, end)
+        if q_true is not None:
+            dq = quat_multiply(quat_conjugate(q_true[-1]), f["q_nb"])
+            summary.final_attitude_error = float(np.linalg.norm(rotvec_from_quat(dq)))
+    summary.wall_s = time.perf_counter() - wall0
+    return summary
