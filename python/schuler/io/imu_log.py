@@ -99,6 +99,11 @@ def _unit_of(column: str) -> str | None:
     return None
 
 
+def _num(x: Any) -> str:
+    """Shortest round-trip text of a number (``repr(float)``, not NumPy's ``np.float64(...)``)."""
+    return repr(float(x))
+
+
 def _triplet(prefix: str, sub: int | None = None) -> list[str]:
     s = "" if sub is None else str(sub)
     return [f"{prefix}{s}_{a}" for a in AXES]
@@ -346,8 +351,11 @@ class ImuLogReader:
         try:
             reader = pacsv.open_csv(self.path, read_options=ro, convert_options=co, parse_options=po)
             for b in reader:
-                yield start, {c: b.column(c) for c in self._needed}
-                start += b.num_rows
+                # CSV blocks are sized in bytes: cut them to at most chunk_rows rows.
+                for off in range(0, b.num_rows, self.chunk_rows):
+                    piece = b.slice(off, self.chunk_rows)
+                    yield start, {c: piece.column(c) for c in self._needed}
+                    start += piece.num_rows
         except pa.ArrowInvalid as exc:
             self._diagnose_csv(start, str(exc))
 
@@ -403,7 +411,7 @@ class ImuLogReader:
             if not fin.all():
                 i = int(np.argmin(fin)) + (0 if check is vals else 1)
                 if first_bad is None or start + i + 1 < first_bad[0]:
-                    first_bad = (start + i + 1, c, f"is {vals[i]!r}; values must be finite")
+                    first_bad = (start + i + 1, c, f"is {_num(vals[i])}; values must be finite")
             out[c] = vals
         if first_bad is not None:
             row, c, what = first_bad
@@ -417,7 +425,7 @@ class ImuLogReader:
             if cols[c][0] != 0.0:
                 raise ImuLogError(
                     self.path,
-                    f"column {c!r} at {self._where(1)} is {cols[c][0]!r}, but data row 1 is the epoch row: the increments of a row cover "
+                    f"column {c!r} at {self._where(1)} is {_num(cols[c][0])}, but data row 1 is the epoch row: the increments of a row cover "
                     "the interval ending at its t, so the first row only gives the start time and its increment fields must be "
                     "empty or 0 (prepend a row with the start time and zero increments)",
                     row=1,
@@ -438,7 +446,7 @@ class ImuLogReader:
             kind = "repeated" if a == b else "goes backwards"
             raise ImuLogError(
                 self.path,
-                f"time must increase strictly: t = {b!r} s at {self._where(row)} follows t = {a!r} s at {self._where(row - 1)} ({kind})",
+                f"time must increase strictly: t = {_num(b)} s at {self._where(row)} follows t = {_num(a)} s at {self._where(row - 1)} ({kind})",
                 row=row,
                 column="t",
             )
@@ -452,8 +460,8 @@ class ImuLogReader:
                 row = start + i + offset
                 raise ImuLogError(
                     self.path,
-                    f"gap at {self._where(row)}: t jumps from {full[i]!r} s ({self._where(row - 1)}) to {full[i + 1]!r} s, "
-                    f"dt = {dt[i]!r} s is more than {GAP_FACTOR} x the nominal interval {self._nominal_dt!r} s "
+                    f"gap at {self._where(row)}: t jumps from {_num(full[i])} s ({self._where(row - 1)}) to {_num(full[i + 1])} s, "
+                    f"dt = {_num(dt[i])} s is more than {GAP_FACTOR} x the nominal interval {self._nominal_dt!r} s "
                     "(median of the first chunk); pass allow_gaps=True (--allow-gaps) to accept it",
                     row=row,
                     column="t",
@@ -604,7 +612,7 @@ def write_imu_log(
         raise ValueError(f"`t` must have shape (N,) with N >= 2, got {tt.shape}")
     if not np.all(np.diff(tt) > 0):
         i = int(np.argmax(~(np.diff(tt) > 0)))
-        raise ValueError(f"`t` must increase strictly, got t[{i + 1}] = {tt[i + 1]!r} after t[{i}] = {tt[i]!r}")
+        raise ValueError(f"`t` must increase strictly, got t[{i + 1}] = {_num(tt[i + 1])} after t[{i}] = {_num(tt[i])}")
     n = tt.size
     cols: dict[str, Any] = {"t": tt}
     inc = theta_b is not None or dv_b is not None
