@@ -339,8 +339,8 @@ class ImuData:
     def to_parquet(self, path: str | Path) -> Path:
         """Writes :meth:`columns` as Parquet (float64 columns; ``dt`` and ``subsamples`` in the
         schema metadata)."""
-        import pyarrow as pa
-        import pyarrow.parquet as pq
+        import pyarrow as pa  # type: ignore[import-untyped]
+        import pyarrow.parquet as pq  # type: ignore[import-untyped]
 
         p = Path(path)
         table = pa.table(self.columns())
@@ -394,7 +394,9 @@ def generate(
     subsamples : int
         Equal sub-intervals per interval for multi-sample coning algorithms (``theta_sub``).
     nodes, max_step : int, float or None
-        Quadrature refinement (tests only): Gauss nodes per step and longest step, s.
+        Quadrature refinement (tests only): Gauss nodes per step and longest step, s. With
+        ``nodes <= 8`` each step uses the fewest nodes its length needs (at most ``nodes``);
+        above 8 every step uses all of them.
     earth_rate : float or None
         Replaces the WGS84 earth rotation rate, rad/s (tests only, e.g. 0 for a still earth).
 
@@ -570,7 +572,7 @@ def _scenario_from_model(m: ScenarioModel) -> Scenario:
     osc = [
         Oscillation(
             o.kind,
-            o.amplitude if o.kind in _NED_AXES else math.radians(o.amplitude_deg or 0.0),
+            (o.amplitude or 0.0) if o.kind in _NED_AXES else math.radians(o.amplitude_deg or 0.0),
             o.freq_hz,
             math.radians(o.phase_deg),
         )

@@ -44,11 +44,15 @@ fn build(start: &[f64], segments: &[f64], oscillations: &[f64], earth_rate: Opti
         }
         let axis = axis as usize;
         let (amplitude, freq_hz, phase) = (r[2], r[3], r[4]);
-        osc.push(match r[0] {
-            x if x == 0.0 => Oscillation::Euler { axis, amplitude, freq_hz, phase },
-            x if x == 1.0 => Oscillation::Coning { half_angle: amplitude, freq_hz, phase },
-            x if x == 2.0 => Oscillation::Linear { axis, amplitude, freq_hz, phase },
-            x => return Err(PyValueError::new_err(format!("`oscillations` row {k}: kind must be 0 (euler), 1 (coning) or 2 (linear), got {x}"))),
+        let kind = r[0];
+        osc.push(if kind == 0.0 {
+            Oscillation::Euler { axis, amplitude, freq_hz, phase }
+        } else if kind == 1.0 {
+            Oscillation::Coning { half_angle: amplitude, freq_hz, phase }
+        } else if kind == 2.0 {
+            Oscillation::Linear { axis, amplitude, freq_hz, phase }
+        } else {
+            return Err(PyValueError::new_err(format!("`oscillations` row {k}: kind must be 0 (euler), 1 (coning) or 2 (linear), got {kind}")));
         });
     }
     let gravity = match earth_rate {
@@ -77,7 +81,7 @@ fn trajectory_generate<'py>(
     earth_rate: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let tr = build(slice1("start", &start)?, slice2("segments", &segments, 5)?, slice2("oscillations", &oscillations, 5)?, earth_rate)?;
-    let opts = GenOptions { nodes, max_step };
+    let opts = GenOptions { nodes, max_step, adaptive: nodes <= 8 };
     let rec = py.detach(|| generate_with(&tr, dt, n, subsamples, opts)).map_err(to_py_err)?;
     let d = PyDict::new(py);
     d.set_item("dt", rec.dt)?;

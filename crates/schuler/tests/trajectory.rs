@@ -115,7 +115,7 @@ fn increments_converge_under_refinement() {
     for (c, tr) in cases.iter().enumerate() {
         let (dt, n) = (0.013, 40);
         let base = generate(tr, dt, n, 2).unwrap();
-        let fine = generate_with(tr, dt, n, 2, GenOptions { nodes: 14, max_step: Some(tr.max_step() / 3.0) }).unwrap();
+        let fine = generate_with(tr, dt, n, 2, GenOptions { nodes: 14, max_step: Some(tr.max_step() / 3.0), adaptive: false }).unwrap();
         // relative to the size of the increments over the record (a component crossing zero
         // inside one interval has no relative accuracy of its own)
         assert!(rel(&base.theta_b, &fine.theta_b) <= 1e-12, "case {c} theta: {}", rel(&base.theta_b, &fine.theta_b));

@@ -24,20 +24,42 @@ use crate::error::{check_finite, Error, Result};
 /// Most nodes a rule may have (the stage buffers live on the stack).
 pub const MAX_NODES: usize = 24;
 
-/// Quadrature settings. The defaults (8 nodes, the trajectory's own step limit) give increments
-/// converged to ~1e-15 relative; tests refine them to show it.
+/// Quadrature settings. The defaults (at most 8 nodes, the trajectory's own step limit) give
+/// increments converged to ~1e-15 relative; tests refine them to show it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GenOptions {
-    /// Gauss–Legendre nodes per step, 1..=MAX_NODES.
+    /// Gauss–Legendre nodes per step, 1..=MAX_NODES (the most used when `adaptive`).
     pub nodes: usize,
     /// Longest step, s; `None` uses [`Trajectory::max_step`].
     pub max_step: Option<f64>,
+    /// Use the fewest nodes s ≥ 2 whose Gauss error bound for the fastest motion,
+    /// `(ω h)^{2s} (s!)^4 / ((2s+1) ((2s)!)^3)`, is below 1e-19 (a short step needs few nodes).
+    pub adaptive: bool,
 }
 
 impl Default for GenOptions {
     fn default() -> Self {
-        GenOptions { nodes: 8, max_step: None }
+        GenOptions { nodes: 8, max_step: None, adaptive: true }
     }
+}
+
+/// Relative Gauss–Legendre error bound for a sinusoid of `x = ω h` rad per step with `s` nodes.
+fn gauss_error_bound(s: usize, x: f64) -> f64 {
+    let mut c = x.powi(2 * s as i32) / (2 * s + 1) as f64;
+    // (s!)^4 / ((2s)!)^3, accumulated as a product to stay in range
+    for k in 1..=s {
+        let kf = k as f64;
+        c *= kf.powi(4);
+    }
+    for k in 1..=2 * s {
+        c /= (k as f64).powi(3);
+    }
+    c
+}
+
+/// Node count for a step of `h` s given the trajectory's fastest angular frequency `omega`.
+fn nodes_for(h: f64, omega: f64, max_nodes: usize) -> usize {
+    (2..max_nodes).find(|&s| gauss_error_bound(s, omega * h) < 1e-19).unwrap_or(max_nodes).max(1).min(max_nodes)
 }
 
 /// Truth at one instant (a sample boundary).
@@ -127,7 +149,8 @@ impl ImuRecord {
 #[derive(Debug, Clone)]
 pub struct Generator<'a> {
     traj: &'a Trajectory,
-    gl: GaussLegendre,
+    rules: Vec<GaussLegendre>,
+    adaptive: bool,
     dt: f64,
     subsamples: usize,
     max_step: f64,
@@ -154,7 +177,8 @@ impl<'a> Generator<'a> {
             return Err(Error::OutOfRange { arg: "max_step", message: format!("must be > 0 s, got {max_step}") });
         }
         let s = traj.start();
-        Ok(Generator { traj, gl: GaussLegendre::new(opts.nodes), dt, subsamples, max_step, k: 0, pos: [s.lat, s.lon, s.alt] })
+        let rules = (1..=opts.nodes).map(GaussLegendre::new).collect();
+        Ok(Generator { traj, rules, adaptive: opts.adaptive, dt, subsamples, max_step, k: 0, pos: [s.lat, s.lon, s.alt] })
     }
 
     /// Time of the current boundary, s.
@@ -184,7 +208,8 @@ impl<'a> Generator<'a> {
             let b = if j + 1 == self.subsamples { t_b } else { t_a + (t_b - t_a) * (j + 1) as f64 / self.subsamples as f64 };
             let mut th = Vector3::zeros();
             let mut dv = Vector3::zeros();
-            integrate_span(self.traj, &self.gl, self.max_step, a, b, &mut self.pos, Some((&mut th, &mut dv)))?;
+            let rules = if self.adaptive { &self.rules[..] } else { &self.rules[self.rules.len() - 1..] };
+            integrate_span(self.traj, rules, self.max_step, a, b, &mut self.pos, Some((&mut th, &mut dv)))?;
             theta_sub[3 * j..3 * j + 3].copy_from_slice(th.as_slice());
             dv_sub[3 * j..3 * j + 3].copy_from_slice(dv.as_slice());
             total_th += th;
@@ -244,8 +269,8 @@ impl Trajectory {
         }
         let s = self.start();
         let mut pos = [s.lat, s.lon, s.alt];
-        let gl = GaussLegendre::new(8);
-        integrate_span(self, &gl, self.max_step(), t0, t, &mut pos, None)?;
+        let rules: Vec<GaussLegendre> = (1..=8).map(GaussLegendre::new).collect();
+        integrate_span(self, &rules, self.max_step(), t0, t, &mut pos, None)?;
         truth_at(self, t, pos)
     }
 
@@ -280,10 +305,11 @@ fn truth_at(traj: &Trajectory, t: f64, pos: [f64; 3]) -> Result<TruthSample> {
 }
 
 /// Integrates position over [a, b] (and, with `incr`, the increments), cutting at breakpoints
-/// and into steps ≤ `max_step`.
+/// and into steps ≤ `max_step`. `rules[i]` has i + 1 nodes unless a single rule is given; the
+/// step uses the fewest nodes its length allows ([`GenOptions::adaptive`]).
 fn integrate_span(
     traj: &Trajectory,
-    gl: &GaussLegendre,
+    rules: &[GaussLegendre],
     max_step: f64,
     a: f64,
     b: f64,
@@ -299,6 +325,7 @@ fn integrate_span(
         for j in 0..m {
             let s0 = lo + (hi_cut - lo) * j as f64 / m as f64;
             let s1 = if j + 1 == m { hi_cut } else { lo + (hi_cut - lo) * (j + 1) as f64 / m as f64 };
+            let gl = if rules.len() == 1 { &rules[0] } else { &rules[nodes_for(s1 - s0, traj.omega_max(), rules.len()) - 1] };
             match incr.as_mut() {
                 Some((th, dv)) => gauss_step(traj, gl, s0, s1, pos, Some((&mut **th, &mut **dv)))?,
                 None => gauss_step(traj, gl, s0, s1, pos, None)?,

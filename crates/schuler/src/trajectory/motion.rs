@@ -118,6 +118,7 @@ pub struct Trajectory {
     g0: f64,
     breakpoints: Vec<f64>,
     max_step: f64,
+    omega_max: f64,
 }
 
 fn out_of_range(arg: &'static str, message: String) -> Error {
@@ -242,7 +243,7 @@ impl Trajectory {
         // rounding (tests refine the step threefold to show it).
         let max_step = if omega_max > 0.0 { (1.5 / omega_max).min(1.0) } else { 1.0 };
         breakpoints.dedup();
-        Ok(Trajectory { start, pieces, oscillations: oscillations.to_vec(), gravity, g0, breakpoints, max_step })
+        Ok(Trajectory { start, pieces, oscillations: oscillations.to_vec(), gravity, g0, breakpoints, max_step, omega_max })
     }
 
     /// The start state.
@@ -269,6 +270,11 @@ impl Trajectory {
     /// Longest integration step, s (1.5 rad of the fastest motion, at most 1 s).
     pub fn max_step(&self) -> f64 {
         self.max_step
+    }
+
+    /// Fastest angular frequency of the motion, rad/s (oscillations, turn rates, 2/transition).
+    pub fn omega_max(&self) -> f64 {
+        self.omega_max
     }
 
     /// End time of the last segment, s.
