@@ -179,10 +179,10 @@ mod tests {
     #[test]
     fn flicker_model_ripple_within_stated_bound() {
         // Analytic check of the synthesis (independent of sampling): |10 log10(S/target)| in band.
-        for (lo, hi) in [(1e-3, 1.0), (0.01, 5.0), (1e-4, 0.1)] {
+        for (lo, hi) in [(1e-3f64, 1.0f64), (0.01, 5.0), (1e-4, 0.1)] {
             let b = 2.0;
             for k in 0..=400 {
-                let f = lo * (hi / lo as f64).powf(k as f64 / 400.0);
+                let f = lo * (hi / lo).powf(k as f64 / 400.0);
                 let s = flicker_model_psd(b, lo, hi, f);
                 let target = b * b / (PI * f); // one-sided
                 let db = 10.0 * (s / target).log10();

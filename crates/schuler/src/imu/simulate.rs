@@ -194,7 +194,7 @@ impl SensorModel {
         if self.dead_zone.iter().any(|d| *d < 0.0) {
             return Err(range_err("dead_zone", name, "must be >= 0"));
         }
-        if !(self.range > 0.0) {
+        if self.range.is_nan() || self.range <= 0.0 {
             return Err(range_err("range", name, "must be > 0 (use infinity for no limit)"));
         }
         if self.gm_sigma > 0.0 && !(self.gm_tau > 0.0 && self.gm_tau.is_finite()) {
@@ -456,6 +456,7 @@ impl ImuSimulator {
         &self.accel.model.bias
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn check(&self, theta: &[f64], dv: &[f64], temp: Option<&[f64]>, g: &[f64], a: &[f64], flags: &[u8], names: [&'static str; 2]) -> Result<usize> {
         let n = crate::error::check_rows(names[0], theta, 3)?;
         if dv.len() != theta.len() {
@@ -476,6 +477,7 @@ impl ImuSimulator {
         Ok(n)
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn sample(&mut self, j: usize, w: [f64; 3], f: [f64; 3], temp: Option<&[f64]>, g: &mut [f64], a: &mut [f64], flags: &mut [u8]) {
         let dt = self.dt;
         let wdot = if self.has_prev {
