@@ -204,3 +204,51 @@ def test_new_commands_have_help_with_units(args: list[str]) -> None:
     if args == ["navigate"]:
         for unit in ("degrees", "m/s", ", m.", "rad/s"):
             assert unit in text
+
+
+def test_defect_late_in_the_file_leaves_no_partial_solution(tmp_path: Path, stationary_log: Path) -> None:
+    lines = stationary_log.read_text().splitlines()
+    header_lines = next(i for i, line in enumerate(lines) if line.startswith("t,")) + 1
+    k = header_lines + 4999  # data row 5000, in the fifth 1000-row chunk
+    lines[k] = lines[k].split(",", 1)[0] + ",inf," + lines[k].split(",", 2)[2]
+    p = tmp_path / "late.csv"
+    p.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "o.parquet"
+    code, text = _run(["navigate", str(p), *INIT, "--out", str(out), "--chunk-rows", "1000"])
+    assert code != 0 and "column 'dtheta_x' at data row 5000" in text
+    assert not out.exists()
+    code, text = _run(["navigate", str(stationary_log), *INIT, "--out", str(stationary_log)])
+    assert code != 0 and "must differ from the IMU log" in text
+    assert stationary_log.stat().st_size > 0
+
+
+def test_navigator_option_errors_are_reported(tmp_path: Path, stationary_log: Path) -> None:
+    code, text = _run(["navigate", str(stationary_log), *INIT, "--coning", "three_sample", "--out", str(tmp_path / "o.csv")])
+    assert code != 0 and "sub-samples" in text
+
+
+def test_alt_aiding_column_damps_the_vertical_channel(tmp_path: Path) -> None:
+    """A 0.5 m/s down-velocity error with the altimeter reading the true (constant) height.
+    The third-order loop (triple pole at -1/tau, tau = 10 s) gives δh(0) = 0, δh'(0) = -0.5 m/s,
+    δh''(0) = k1 · 0.5 = 1.5/tau m/s², hence δh(t) = (-0.5 t + 0.25 t²/tau) e^(-t/tau):
+    0.14873 m at 60 s. The free channel drifts by about -0.5 m/s x 60 s."""
+    t, w_b, f_b, _ = _stationary()
+    kw = dict(t=t, theta_b=np.tile(w_b * DT, (N, 1)), dv_b=np.tile(f_b * DT, (N, 1)))
+    aided = write_imu_log(tmp_path / "aided.parquet", alt_aiding=np.full(N, ALT), **kw)  # type: ignore[arg-type]
+    out_a, out_f = tmp_path / "a.csv", tmp_path / "f.csv"
+    for out, extra in ((out_a, []), (out_f, ["--no-alt-aiding"])):
+        code, text = _run(["navigate", str(aided), *INIT, "--init-v-d", "0.5", "--altimeter-tau", "10", "--out", str(out), *extra])
+        assert code == 0, text
+    tau, t_end = 10.0, N * DT
+    closed_form = (-0.5 * t_end + 0.25 * t_end**2 / tau) * math.exp(-t_end / tau)
+    assert abs(read_solution(out_a)["alt"][-1] - ALT - closed_form) < 1e-3  # m (100 Hz discretization, measured 4.7e-4)
+    assert read_solution(out_f)["alt"][-1] - ALT < -25.0  # about -0.5 m/s x 60 s, and growing
+
+
+def test_end_time_hint(tmp_path: Path, stationary_log: Path) -> None:
+    from schuler.io import open_imu_log
+
+    assert open_imu_log(stationary_log).end_time_hint() == N * DT
+    t, w_b, f_b, _ = _stationary()
+    p = write_imu_log(tmp_path / "h.parquet", t=t[:11], theta_b=np.zeros((10, 3)), dv_b=np.zeros((10, 3)))
+    assert open_imu_log(p, chunk_rows=4).end_time_hint() == t[10]

@@ -6,8 +6,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import pyarrow as pa
-import pyarrow.parquet as pq
+import pyarrow as pa  # type: ignore[import-untyped]
+import pyarrow.parquet as pq  # type: ignore[import-untyped]
 import pytest
 
 from schuler.io import GAP_FACTOR, ImuLogError, open_imu_log, read_imu_log, write_imu_log
@@ -66,7 +66,7 @@ def test_increments_round_trip_is_exact(tmp_path: Path, fmt: str, chunk_rows: in
     np.testing.assert_array_equal(log.t, t)
     np.testing.assert_array_equal(log.theta_b, theta)
     np.testing.assert_array_equal(log.dv_b, dv)
-    assert np.signbit(log.theta_b[0, 0])  # -0.0 survives
+    assert log.theta_b is not None and np.signbit(log.theta_b[0, 0])  # -0.0 survives
     np.testing.assert_array_equal(log.alt_aiding, alt)
     np.testing.assert_array_equal(log.truth["lat"], lat)
     np.testing.assert_array_equal(log.dt, np.diff(t))

@@ -133,11 +133,14 @@ def navigate_log(
     initial state, or ``init_from_truth`` takes it from the truth columns of data row 1.
     With an ``alt_aiding`` column (and ``use_alt_aiding``) the vertical channel is damped by the
     third-order altimeter loop of time constant ``altimeter_tau`` (s); otherwise it is free.
-    ``progress(t, intervals_done)`` is called after each chunk. Raises
+    ``progress(t, intervals_done)`` is called after each chunk. On any error the partial
+    solution file is removed. Raises
     :class:`~schuler.io.ImuLogError` for a defective log (naming the row) and ``ValueError``
     for bad options.
     """
     wall0 = time.perf_counter()
+    if Path(out_path).resolve() == Path(imu_path).resolve():
+        raise ValueError(f"the solution file must differ from the IMU log, got {out_path} for both")
     reader = ImuLogReader(imu_path, source=source, subsamples=subsamples, allow_gaps=allow_gaps, chunk_rows=chunk_rows)
     if output_every < 1:
         raise ValueError(f"`output_every` must be >= 1, got {output_every}")
@@ -163,35 +166,44 @@ def navigate_log(
     )
     truth_ok = all(c in reader.truth_columns for c in ("lat", "lon", "alt"))
     max_h = 0.0
-    with SolutionWriter(out_path, quaternion=quaternion, comments=comments) as writer:
-        first = nav.state()
-        writer.write(t=[epoch["t"]], lat=first.lat, lon=first.lon, alt=first.alt, v_n=first.v_n, q_nb=first.q_nb,
-                     roll=first.roll, pitch=first.pitch, yaw=first.yaw)
-        last_chunk: ImuChunk | None = None
-        for chunk in reader:
-            m = len(chunk)
-            if chunk.theta_b is not None and chunk.dv_b is not None:
-                theta, dv = chunk.theta_b.reshape(-1, 3), chunk.dv_b.reshape(-1, 3)
-            else:
-                theta, dv = increments_from_rates(chunk.dt, chunk.w_ib_b, chunk.f_ib_b, method="trapezoid")
-            steps_before = summary.intervals
-            res = nav.run(chunk.dt, theta, dv, altimeter=chunk.alt_aiding if aided else None, output_every=output_every)
-            mask = (steps_before + np.arange(1, m + 1)) % output_every == 0
-            if int(mask.sum()) != len(res):
-                raise RuntimeError(f"navigator returned {len(res)} rows for {int(mask.sum())} expected")  # internal invariant
-            if len(res):
-                writer.write(t=chunk.t[mask], lat=res.lat, lon=res.lon, alt=res.alt, v_n=res.v_n, q_nb=res.q_nb,
-                             roll=res.roll, pitch=res.pitch, yaw=res.yaw)
-                if truth_ok:
-                    d = np.asarray(lla_to_ned(res.lat, res.lon, res.alt, lat0=chunk.truth["lat"][mask],
-                                              lon0=chunk.truth["lon"][mask], alt0=chunk.truth["alt"][mask])).reshape(-1, 3)
-                    max_h = max(max_h, float(np.max(np.hypot(d[:, 0], d[:, 1]))))
-            summary.intervals += m
-            last_chunk = chunk
-            summary.t_end = float(chunk.t[-1])
-            if progress is not None:
-                progress(summary.t_end, summary.intervals)
-        summary.rows_written = writer.rows
+    last_chunk: ImuChunk | None = None
+    try:
+        with SolutionWriter(out_path, quaternion=quaternion, comments=comments) as writer:
+            first = nav.state()
+            writer.write(t=[epoch["t"]], lat=first.lat, lon=first.lon, alt=first.alt, v_n=first.v_n, q_nb=first.q_nb,
+                         roll=first.roll, pitch=first.pitch, yaw=first.yaw)
+            for chunk in reader:
+                m = len(chunk)
+                if chunk.theta_b is not None and chunk.dv_b is not None:
+                    theta, dv = chunk.theta_b.reshape(-1, 3), chunk.dv_b.reshape(-1, 3)
+                else:
+                    theta, dv = increments_from_rates(chunk.dt, chunk.w_ib_b, chunk.f_ib_b, method="trapezoid")
+                steps_before = summary.intervals
+                try:
+                    res = nav.run(chunk.dt, theta, dv, altimeter=chunk.alt_aiding if aided else None, output_every=output_every)
+                except ValueError as exc:
+                    raise ValueError(f"navigation failed in data rows {chunk.first_row}..{chunk.first_row + m - 1} of {reader.path} "
+                                     f"(steps counted from 0 at data row {chunk.first_row}): {exc}") from None
+                mask = (steps_before + np.arange(1, m + 1)) % output_every == 0
+                if int(mask.sum()) != len(res):
+                    raise RuntimeError(f"navigator returned {len(res)} rows for {int(mask.sum())} expected")  # internal invariant
+                if len(res):
+                    writer.write(t=chunk.t[mask], lat=res.lat, lon=res.lon, alt=res.alt, v_n=res.v_n, q_nb=res.q_nb,
+                                 roll=res.roll, pitch=res.pitch, yaw=res.yaw)
+                    if truth_ok:
+                        d = np.asarray(lla_to_ned(res.lat, res.lon, res.alt, lat0=chunk.truth["lat"][mask],
+                                                  lon0=chunk.truth["lon"][mask], alt0=chunk.truth["alt"][mask])).reshape(-1, 3)
+                        max_h = max(max_h, float(np.max(np.hypot(d[:, 0], d[:, 1]))))
+                summary.intervals += m
+                last_chunk = chunk
+                summary.t_end = float(chunk.t[-1])
+                if progress is not None:
+                    progress(summary.t_end, summary.intervals)
+            summary.rows_written = writer.rows
+    except BaseException:
+        # A defect found mid-file: leave no partial solution that could pass for a whole one.
+        Path(out_path).unlink(missing_ok=True)
+        raise
     fin = nav.state()
     summary.final = {
         "t": summary.t_end if last_chunk is not None else epoch["t"],
@@ -203,9 +215,9 @@ def navigate_log(
         end = slice(len(last_chunk) - 1, None)
         tr = {c: v[end] for c, v in last_chunk.truth.items()}
         f = summary.final
-        d = np.asarray(lla_to_ned(f["lat"], f["lon"], f["alt"], lat0=tr["lat"][0], lon0=tr["lon"][0], alt0=tr["alt"][0])).reshape(3)
-        summary.final_horizontal_error = float(np.hypot(d[0], d[1]))
-        summary.final_vertical_error = float(-d[2])
+        d_end = np.asarray(lla_to_ned(f["lat"], f["lon"], f["alt"], lat0=tr["lat"][0], lon0=tr["lon"][0], alt0=tr["alt"][0])).reshape(3)
+        summary.final_horizontal_error = float(np.hypot(d_end[0], d_end[1]))
+        summary.final_vertical_error = float(-d_end[2])
         summary.max_horizontal_error = max(max_h, summary.final_horizontal_error)
         if all(c in tr for c in ("v_n", "v_e", "v_d")):
             v_true = np.array([tr["v_n"][0], tr["v_e"][0], tr["v_d"][0]])
