@@ -161,3 +161,60 @@ class _ImuSimulator:
     def gyro_bias(self) -> NDArray[np.float64]: ...
     def accel_m(self) -> NDArray[np.float64]: ...
     def accel_bias(self) -> NDArray[np.float64]: ...
+
+# --- strapdown ---
+def strapdown_integrate(
+    dt: NDArray[np.float64],
+    theta_b: NDArray[np.float64],
+    dv_b: NDArray[np.float64],
+    *,
+    lat: float,
+    lon: float,
+    alt: float,
+    v_n: NDArray[np.float64],
+    q_nb: NDArray[np.float64],
+    frame: str,
+    coning: str,
+    subsamples: int,
+    altimeter: NDArray[np.float64] | None,
+    altimeter_tau: float,
+    output_every: int,
+    extras: bool,
+) -> dict[str, NDArray[np.float64]]: ...
+def strapdown_increments_from_rates(
+    dt: NDArray[np.float64], w_ib_b: NDArray[np.float64], f_ib_b: NDArray[np.float64], *, method: str
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
+
+class StrapdownNavigator:
+    """Streaming strapdown navigator (one interval per step)."""
+
+    def __new__(
+        cls,
+        *,
+        lat: float,
+        lon: float,
+        alt: float,
+        v_n: NDArray[np.float64],
+        q_nb: NDArray[np.float64],
+        frame: str,
+        coning: str,
+        subsamples: int,
+        altimeter_tau: float | None,
+    ) -> StrapdownNavigator: ...
+    def step(self, dt: float, theta_b: NDArray[np.float64], dv_b: NDArray[np.float64], alt_ref: float | None) -> None: ...
+    def run(
+        self,
+        dt: NDArray[np.float64],
+        theta_b: NDArray[np.float64],
+        dv_b: NDArray[np.float64],
+        *,
+        altimeter: NDArray[np.float64] | None,
+        output_every: int,
+        extras: bool,
+    ) -> dict[str, NDArray[np.float64]]: ...
+    def state(self, *, extras: bool) -> dict[str, NDArray[np.float64]]: ...
+    @property
+    def t(self) -> float: ...
+    @property
+    def steps(self) -> int: ...
+

@@ -11,7 +11,7 @@ use nalgebra::{Matrix3, Vector3};
 use schuler::attitude::{dcm_from_quat, quat_from_euler, quat_multiply, rotvec_from_quat, Euler, Quat};
 use schuler::earth::normal_gravity::NormalGravity;
 use schuler::earth::Ellipsoid;
-use schuler::strapdown::{integrate, Coning, Config, MechFrame, NavState, Navigator, Solution, VerticalChannel};
+use schuler::strapdown::{integrate, Coning, Config, GravityEval, MechFrame, NavState, Navigator, Solution, VerticalChannel};
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
@@ -319,22 +319,36 @@ fn batch_equals_streaming_bit_for_bit_and_chunks_equal_one_call() {
 fn ned_wander_ecef_agree_on_a_moving_record() {
     let dt = 0.01;
     let n = 60_000; // 10 min
-    let (th, dv) = ramp_inputs(n, dt);
-    let init = NavState { lat: 0.7, lon: -2.0, alt: 300.0, v_n: [50.0, -20.0, 1.0], q_nb: q_nb0() };
-    // free vertical channel: these inputs are not a physical trajectory and accelerate the
-    // vehicle vertically, which an altimeter loop would fight with km-size errors
-    let run = |frame| {
-        let config = Config { frame, ..Config::default() };
+    // near-level flight: stationary increments plus zero-mean wobbles (±3 mrad, ±0.3 m/s²)
+    let (th0, dv0) = stationary_increments(0.7, 300.0, q_nb0(), dt);
+    let (mut th, mut dv) = (Vec::with_capacity(3 * n), Vec::with_capacity(3 * n));
+    for k in 0..n {
+        let t = k as f64 * dt;
+        let w = [1e-3 * (0.3 * t).sin(), 2e-3 * (0.7 * t).cos(), 1e-3 * (0.2 * t).cos()];
+        let f = [0.3 * (0.1 * t).sin(), 0.2 * (0.05 * t).cos(), 0.01 * (0.4 * t).sin()];
+        for j in 0..3 {
+            th.push(th0[j] + w[j] * dt);
+            dv.push(dv0[j] + f[j] * dt);
+        }
+    }
+    let init = NavState { lat: 0.7, lon: -2.0, alt: 300.0, v_n: [50.0, -20.0, 0.1], q_nb: q_nb0() };
+    // free vertical channel (it drifts by a few hundred m, identically in all frames)
+    let run = |frame, gravity| {
+        let config = Config { frame, gravity, ..Config::default() };
         integrate(config, init, &[dt], &th, &dv, None, n, false).unwrap()
     };
-    let (a, b, c) = (run(MechFrame::Ned), run(MechFrame::Wander), run(MechFrame::Ecef));
-    for (name, o) in [("wander", &b), ("ecef", &c)] {
+    let a = run(MechFrame::Ned, GravityEval::Local);
+    let b = run(MechFrame::Wander, GravityEval::Local);
+    let c = run(MechFrame::Ecef, GravityEval::Local);
+    // the local gravity model against exact evaluation at every step (documented ≲ 5e-11 m/s²)
+    let d = run(MechFrame::Ned, GravityEval::Exact);
+    for (name, o) in [("wander", &b), ("ecef", &c), ("ned exact gravity", &d)] {
         let dh = horizontal_error(o.lat[1], o.lon[1], a.lat[1], a.lon[1], 300.0);
         let qa = Quat::from_array([a.q_nb[4], a.q_nb[5], a.q_nb[6], a.q_nb[7]]);
         let qo = Quat::from_array([o.q_nb[4], o.q_nb[5], o.q_nb[6], o.q_nb[7]]);
         let da = attitude_error(qo, qa);
         let dvel = (0..3).map(|j| (o.v_n[3 + j] - a.v_n[3 + j]).abs()).fold(0.0, f64::max);
-        println!("NED vs {name} after 10 min: horizontal {dh:.3e} m, velocity {dvel:.3e} m/s, attitude {da:.3e} rad");
+        println!("(alt {:.1} m) NED vs {name} after 10 min: horizontal {dh:.3e} m, velocity {dvel:.3e} m/s, attitude {da:.3e} rad", a.alt[1]);
         assert!(dh < 1e-3 && dvel < 1e-5 && da < 1e-9, "{name}: {dh} {dvel} {da}");
     }
 }

@@ -31,7 +31,7 @@ pub mod navigator;
 
 pub use batch::{increments_from_rates, integrate, RateMethod, Solution};
 pub use coning::{coning_residual_rate, interval_increments, Coning, ConingHistory, MAX_SUBSAMPLES};
-pub use navigator::{Navigator, StepOutputs};
+pub use navigator::{Navigator, StepOutputs, GRAVITY_CACHE_DH, GRAVITY_CACHE_DLAT};
 
 use crate::attitude::Quat;
 use crate::{Error, Result};
@@ -76,6 +76,22 @@ pub enum VerticalChannel {
     Altimeter { tau: f64 },
 }
 
+/// How the navigator evaluates the core's exact normal gravity ([`NormalGravity::gravity_n`]
+/// for NED and wander; ECEF always evaluates [`NormalGravity::gravity_e`] exactly).
+///
+/// [`NormalGravity::gravity_n`]: crate::earth::normal_gravity::NormalGravity::gravity_n
+/// [`NormalGravity::gravity_e`]: crate::earth::normal_gravity::NormalGravity::gravity_e
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GravityEval {
+    /// Exact evaluation at every step's mid-interval point (≈ 0.3–0.5 µs per step).
+    Exact,
+    /// A local linear model (value + central-difference partials in φ and h of the exact
+    /// field) refreshed when the point has moved more than 2e-5 rad (≈ 130 m) in latitude or
+    /// 5 m in height. Model error `≤ ½|g_hh| δh² + ½|g_φφ| δφ² + |g_hφ| δh δφ ≲ 5e-11 m/s²`
+    /// (`g_hh ≈ 6g/R²`); a 5e-11 m/s² bias moves the position by < 0.1 mm. Default.
+    Local,
+}
+
 /// Configuration of a [`Navigator`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Config {
@@ -87,12 +103,21 @@ pub struct Config {
     pub subsamples: usize,
     /// Vertical channel.
     pub vertical: VerticalChannel,
+    /// Gravity evaluation.
+    pub gravity: GravityEval,
 }
 
 impl Default for Config {
-    /// NED, two-sample coning with the previous interval (1 sub-sample), free vertical channel.
+    /// NED, two-sample coning with the previous interval (1 sub-sample), free vertical channel,
+    /// local gravity model.
     fn default() -> Self {
-        Config { frame: MechFrame::Ned, coning: Coning::TwoSample, subsamples: 1, vertical: VerticalChannel::Free }
+        Config {
+            frame: MechFrame::Ned,
+            coning: Coning::TwoSample,
+            subsamples: 1,
+            vertical: VerticalChannel::Free,
+            gravity: GravityEval::Local,
+        }
     }
 }
 

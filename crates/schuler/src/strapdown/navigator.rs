@@ -2,10 +2,12 @@
 //! allocation, usable in a fixed-rate real-time loop. The batch form
 //! ([`crate::strapdown::integrate`]) runs the same `step`, so both give bit-identical results.
 
+use std::f64::consts::FRAC_PI_2;
+
 use nalgebra::{Matrix3, Vector3};
 
 use super::coning::{interval_increments, ConingHistory, MAX_SUBSAMPLES};
-use super::{Config, MechFrame, NavState, VerticalChannel};
+use super::{Config, GravityEval, MechFrame, NavState, VerticalChannel};
 use crate::attitude::{dcm_from_quat, quat_from_dcm, quat_from_rotvec, quat_multiply, Quat};
 use crate::earth::geodetic::Geodetic;
 use crate::earth::local_frames::{dcm_ecef_to_ned, dcm_wander_to_ned};
@@ -51,8 +53,12 @@ pub struct Navigator {
     dv_prev: Vector3<f64>,
     /// Wander: transport rate w_ew_w of the previous step (rad/s), for the mid-interval estimate.
     rho_prev: Vector3<f64>,
-    /// NED: r_M + h and r_T + h of the previous step (m), for the mid-interval estimate.
-    rm_h: f64,
+    /// NED: position change (Δφ, Δλ, Δh) of the previous step, for the mid-interval estimate.
+    dpos_prev: Vector3<f64>,
+    /// NED: transport rate w_en_n at the two previous mid-intervals (rad/s), extrapolated to
+    /// this mid-interval for the velocity update.
+    w_en_prev: [Vector3<f64>; 2],
+    gcache: GravityCache,
     hist: ConingHistory,
     /// Altimeter loop gains and accumulated vertical acceleration correction (down, m/s²).
     gains: [f64; 3],
@@ -103,6 +109,46 @@ fn wander_geo(c_ew: &Matrix3<f64>) -> Result<(f64, f64, f64, Matrix3<f64>)> {
     Ok((lat, lon, alpha, c_ne))
 }
 
+/// Local linear model of the core's exact normal gravity `g_n(φ, h)` (see
+/// [`GravityEval::Local`]): value and central-difference partials at a cache point, refreshed
+/// when the point moves more than [`GRAVITY_CACHE_DLAT`] or [`GRAVITY_CACHE_DH`].
+#[derive(Debug, Clone, Copy)]
+struct GravityCache {
+    mode: GravityEval,
+    valid: bool,
+    lat0: f64,
+    h0: f64,
+    g0: Vector3<f64>,
+    d_lat: Vector3<f64>,
+    d_h: Vector3<f64>,
+}
+
+/// Latitude radius (rad, ≈ 130 m) of the local gravity model.
+pub const GRAVITY_CACHE_DLAT: f64 = 2e-5;
+/// Height radius (m) of the local gravity model.
+pub const GRAVITY_CACHE_DH: f64 = 5.0;
+
+impl GravityCache {
+    fn new(mode: GravityEval) -> GravityCache {
+        GravityCache { mode, valid: false, lat0: 0.0, h0: 0.0, g0: Vector3::zeros(), d_lat: Vector3::zeros(), d_h: Vector3::zeros() }
+    }
+
+    fn gravity_n(&mut self, grav: &NormalGravity, lat: f64, h: f64) -> Result<Vector3<f64>> {
+        if self.mode == GravityEval::Exact {
+            return Ok(v3(grav.gravity_n(lat, h)?));
+        }
+        if !self.valid || (lat - self.lat0).abs() > GRAVITY_CACHE_DLAT || (h - self.h0).abs() > GRAVITY_CACHE_DH {
+            let g0 = v3(grav.gravity_n(lat, h)?);
+            // central differences over the cache radius; one-sided at the poles
+            let (la, lb) = ((lat + GRAVITY_CACHE_DLAT).min(FRAC_PI_2), (lat - GRAVITY_CACHE_DLAT).max(-FRAC_PI_2));
+            let d_lat = (v3(grav.gravity_n(la, h)?) - v3(grav.gravity_n(lb, h)?)) / (la - lb);
+            let d_h = (v3(grav.gravity_n(lat, h + GRAVITY_CACHE_DH)?) - v3(grav.gravity_n(lat, h - GRAVITY_CACHE_DH)?)) / (2.0 * GRAVITY_CACHE_DH);
+            *self = GravityCache { mode: self.mode, valid: true, lat0: lat, h0: h, g0, d_lat, d_h };
+        }
+        Ok(self.g0 + self.d_lat * (lat - self.lat0) + self.d_h * (h - self.h0))
+    }
+}
+
 impl Navigator {
     /// Starts a navigator at `init` (geodetic position, NED velocity, `q_nb`) with `cfg`.
     ///
@@ -117,13 +163,13 @@ impl Navigator {
         let q_nb = init.q_nb.unit_checked("q_nb")?;
         let ell = Ellipsoid::WGS84;
         let grav = NormalGravity::wgs84();
-        let r = ell.radii(init.lat)?;
         let v_n = v3(init.v_n);
         let gains = match cfg.vertical {
             VerticalChannel::Free => [0.0; 3],
             VerticalChannel::Altimeter { tau } => {
                 // 2g/R with the local gravity and the Gaussian mean radius at the start
                 let g = grav.gravity_n(init.lat, init.alt)?[2];
+                let r = ell.radii(init.lat)?;
                 let rg = (r.r_meridian * r.r_transverse).sqrt() + init.alt;
                 [3.0 / tau, 3.0 / (tau * tau) + 2.0 * g / rg, 1.0 / (tau * tau * tau)]
             }
@@ -140,7 +186,9 @@ impl Navigator {
             q: q_nb,
             dv_prev: Vector3::zeros(),
             rho_prev: Vector3::zeros(),
-            rm_h: r.r_meridian + init.alt,
+            dpos_prev: Vector3::zeros(),
+            w_en_prev: [Vector3::zeros(); 2],
+            gcache: GravityCache::new(cfg.gravity),
             hist: ConingHistory::default(),
             gains,
             vbias: 0.0,
@@ -151,7 +199,9 @@ impl Navigator {
         };
         match cfg.frame {
             MechFrame::Ned => {
-                ell.transport_rate_n(init.lat, init.alt, init.v_n)?; // refuses the polar axis
+                // refuses the polar axis
+                let w_en = v3(ell.transport_rate_n(init.lat, init.alt, init.v_n)?);
+                nav.w_en_prev = [w_en; 2];
                 nav.pos = Vector3::new(init.lat, init.lon, init.alt);
             }
             MechFrame::Wander => {
@@ -283,37 +333,43 @@ impl Navigator {
     fn step_ned(&mut self, dt: f64, phi: &Vector3<f64>, dv_sf_b: &Vector3<f64>, alt_ref: Option<f64>) -> Result<Vector3<f64>> {
         let (lat, lon, h) = (self.pos.x, self.pos.y, self.pos.z);
         let v0 = self.v;
-        // mid-interval point extrapolated from the previous step
+        // mid-interval point extrapolated from the previous step (second order)
         let v_mid = v0 + 0.5 * self.dv_prev;
-        let lat_m = lat + 0.5 * dt * v_mid.x / self.rm_h;
-        let h_m = h - 0.5 * dt * v_mid.z;
+        let lat_m = lat + 0.5 * self.dpos_prev.x;
+        let h_m = h + 0.5 * self.dpos_prev.z;
         check_latitude("lat", lat_m)?;
         let w_ie = v3(self.ell.earth_rate_n(lat_m)?);
-        let w_en = v3(self.ell.transport_rate_n(lat_m, h_m, arr(&v_mid))?);
-        let g = v3(self.grav.gravity_n(lat_m, h_m)?);
-        let dv = Self::velocity_change(&self.q, dv_sf_b, &w_ie, &w_en, &g, &v_mid, dt);
+        // transport rate at this mid-interval, extrapolated from the last two (it enters the
+        // velocity only through the small Coriolis/transport and ½ζ× terms)
+        let w_en_v = 1.5 * self.w_en_prev[0] - 0.5 * self.w_en_prev[1];
+        let g = self.gcache.gravity_n(self.grav, lat_m, h_m)?;
+        let dv = Self::velocity_change(&self.q, dv_sf_b, &w_ie, &w_en_v, &g, &v_mid, dt);
         let mut v1 = v0 + dv;
-        // position: trapezoid on velocity, radii at the mid-interval point
+        // position (Eqs. 3.12-3.16): trapezoid on velocity, radii at the mid-interval point
         let vbar = 0.5 * (v0 + v1);
-        let mut h1 = h - dt * vbar.z;
-        let hbar = 0.5 * (h + h1);
-        let r = self.ell.radii(lat_m)?;
-        let rm_h = r.r_meridian + hbar;
-        let lat1 = lat + dt * vbar.x / rm_h;
-        check_latitude("lat", lat1)?;
-        let latbar = 0.5 * (lat + lat1);
-        let lon1 = wrap_lon(lon + dt * vbar.y / ((r.r_transverse + hbar) * latbar.cos()));
-        // attitude: navigation-frame rotation at the true mid-interval state (earth rate at the
-        // estimated mid latitude: it differs from latbar by O(T³), far below rounding of ζ)
-        let w_en_bar = v3(self.ell.transport_rate_n(latbar, hbar, arr(&vbar))?);
-        let q1 = Self::attitude_update(self.q, &((w_ie + w_en_bar) * dt), phi);
+        let hbar = h - 0.5 * dt * vbar.z;
+        let rates = self.ell.latlon_rates(lat_m, hbar, arr(&vbar))?;
+        let lat1 = lat + dt * rates.lat_rate;
+        if lat1.abs() > FRAC_PI_2 {
+            return Err(Error::OutOfRange {
+                arg: "lat",
+                message: format!("the NED mechanization cannot pass over a pole (latitude would become {lat1} rad); use the wander frame"),
+            });
+        }
+        let lon1 = wrap_lon(lon + dt * rates.lon_rate);
+        let mut h1 = h + dt * rates.alt_rate;
+        // attitude: navigation-frame rotation at the mid-interval state
+        let w_en = v3(self.ell.transport_rate_n(lat_m, hbar, arr(&vbar))?);
+        let q1 = Self::attitude_update(self.q, &((w_ie + w_en) * dt), phi);
+        let dpos = Vector3::new(lat1 - lat, 0.0, h1 - h);
         let (dh, dvd) = self.vertical_loop(dt, h1, alt_ref);
         h1 += dh;
         v1.z += dvd;
         self.pos = Vector3::new(lat1, lon1, h1);
         self.v = v1;
         self.q = q1;
-        self.rm_h = rm_h;
+        self.dpos_prev = dpos;
+        self.w_en_prev = [w_en, self.w_en_prev[0]];
         Ok(v1 - v0)
     }
 
@@ -330,7 +386,7 @@ impl Navigator {
         let w_ie = self.ell.omega * Vector3::new(c_ew_m[(2, 0)], c_ew_m[(2, 1)], c_ew_m[(2, 2)]);
         let rho = v3(self.ell.transport_rate_w(lat_m, h_m, alpha_m, arr(&v_mid))?);
         let c_wn = dcm_wander_to_ned(alpha_m)?.transpose();
-        let g = c_wn * v3(self.grav.gravity_n(lat_m, h_m)?);
+        let g = c_wn * self.gcache.gravity_n(self.grav, lat_m, h_m)?;
         let dv = Self::velocity_change(&self.q, dv_sf_b, &w_ie, &rho, &g, &v_mid, dt);
         let mut v1 = v0 + dv;
         let vbar = 0.5 * (v0 + v1);

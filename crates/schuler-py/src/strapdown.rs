@@ -1,0 +1,199 @@
+//! Bindings of the strapdown navigator: the batch integration (GIL released) and the streaming
+//! `Navigator` class. Results come back as dicts of NumPy arrays; the Python layer wraps them.
+
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use schuler::attitude::batch::euler_from_quat_batch;
+use schuler::attitude::Quat;
+use schuler::strapdown::{increments_from_rates, Coning, Config, GravityEval, MechFrame, NavState, Navigator, RateMethod, Solution, VerticalChannel};
+
+use crate::convert::{rows_to_py, slice1, slice2, to_py_err, vec_to_py};
+
+fn config(frame: &str, coning: &str, subsamples: usize, altimeter_tau: Option<f64>) -> PyResult<Config> {
+    Ok(Config {
+        frame: MechFrame::parse(frame).map_err(to_py_err)?,
+        coning: Coning::parse(coning).map_err(to_py_err)?,
+        subsamples,
+        vertical: match altimeter_tau {
+            None => VerticalChannel::Free,
+            Some(tau) => VerticalChannel::Altimeter { tau },
+        },
+        gravity: GravityEval::Local,
+    })
+}
+
+fn init_state(lat: f64, lon: f64, alt: f64, v_n: &[f64], q_nb: &[f64]) -> PyResult<NavState> {
+    if v_n.len() != 3 {
+        return Err(PyValueError::new_err(format!("`v_n` must have shape (3,), got ({},)", v_n.len())));
+    }
+    if q_nb.len() != 4 {
+        return Err(PyValueError::new_err(format!("`q_nb` must have shape (4,), got ({},)", q_nb.len())));
+    }
+    Ok(NavState { lat, lon, alt, v_n: [v_n[0], v_n[1], v_n[2]], q_nb: Quat::new(q_nb[0], q_nb[1], q_nb[2], q_nb[3]) })
+}
+
+/// Moves a solution into a dict of arrays (with roll, pitch, yaw from q_nb).
+fn solution_to_py<'py>(py: Python<'py>, s: Solution) -> PyResult<Bound<'py, PyDict>> {
+    let n = s.len();
+    let (mut roll, mut pitch, mut yaw) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    euler_from_quat_batch(&s.q_nb, &mut roll, &mut pitch, &mut yaw).map_err(to_py_err)?;
+    let d = PyDict::new(py);
+    d.set_item("t", vec_to_py(py, s.t))?;
+    d.set_item("lat", vec_to_py(py, s.lat))?;
+    d.set_item("lon", vec_to_py(py, s.lon))?;
+    d.set_item("alt", vec_to_py(py, s.alt))?;
+    d.set_item("v_n", rows_to_py(py, s.v_n, 3)?)?;
+    d.set_item("q_nb", rows_to_py(py, s.q_nb, 4)?)?;
+    d.set_item("roll", vec_to_py(py, roll))?;
+    d.set_item("pitch", vec_to_py(py, pitch))?;
+    d.set_item("yaw", vec_to_py(py, yaw))?;
+    if s.extras {
+        d.set_item("a_n", rows_to_py(py, s.a_n, 3)?)?;
+        d.set_item("f_b", rows_to_py(py, s.f_b, 3)?)?;
+        d.set_item("w_ib_b", rows_to_py(py, s.w_ib_b, 3)?)?;
+        d.set_item("w_ib_n", rows_to_py(py, s.w_ib_n, 3)?)?;
+        let c: Bound<'py, PyArray1<f64>> = PyArray1::from_vec(py, s.c_nb);
+        d.set_item("c_nb", c.reshape([n, 3, 3])?)?;
+    }
+    Ok(d)
+}
+
+/// Batch strapdown integration; see `schuler.strapdown.integrate`. `dt` (1,) or (n,) s,
+/// `theta_b`, `dv_b` (n·subsamples, 3) rad and m/s, `altimeter` (n,) m or None.
+#[pyfunction]
+#[pyo3(signature = (dt, theta_b, dv_b, *, lat, lon, alt, v_n, q_nb, frame, coning, subsamples, altimeter, altimeter_tau, output_every, extras))]
+#[allow(clippy::too_many_arguments)]
+fn strapdown_integrate<'py>(
+    py: Python<'py>,
+    dt: PyReadonlyArray1<'py, f64>,
+    theta_b: PyReadonlyArray2<'py, f64>,
+    dv_b: PyReadonlyArray2<'py, f64>,
+    lat: f64,
+    lon: f64,
+    alt: f64,
+    v_n: PyReadonlyArray1<'py, f64>,
+    q_nb: PyReadonlyArray1<'py, f64>,
+    frame: &str,
+    coning: &str,
+    subsamples: usize,
+    altimeter: Option<PyReadonlyArray1<'py, f64>>,
+    altimeter_tau: f64,
+    output_every: usize,
+    extras: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let cfg = config(frame, coning, subsamples, altimeter.as_ref().map(|_| altimeter_tau))?;
+    let init = init_state(lat, lon, alt, slice1("v_n", &v_n)?, slice1("q_nb", &q_nb)?)?;
+    let (dt, th, dv) = (slice1("dt", &dt)?, slice2("theta_b", &theta_b, 3)?, slice2("dv_b", &dv_b, 3)?);
+    let alt_ref = match &altimeter {
+        Some(a) => Some(slice1("altimeter", a)?),
+        None => None,
+    };
+    let sol = py
+        .detach(|| schuler::strapdown::integrate(cfg, init, dt, th, dv, alt_ref, output_every, extras))
+        .map_err(to_py_err)?;
+    solution_to_py(py, sol)
+}
+
+/// Increments (theta_b, dv_b) from sampled rates; see `schuler.strapdown.increments_from_rates`.
+#[pyfunction]
+#[pyo3(signature = (dt, w_ib_b, f_ib_b, *, method))]
+fn strapdown_increments_from_rates<'py>(
+    py: Python<'py>,
+    dt: PyReadonlyArray1<'py, f64>,
+    w_ib_b: PyReadonlyArray2<'py, f64>,
+    f_ib_b: PyReadonlyArray2<'py, f64>,
+    method: &str,
+) -> PyResult<(Bound<'py, numpy::PyArray2<f64>>, Bound<'py, numpy::PyArray2<f64>>)> {
+    let m = RateMethod::parse(method).map_err(to_py_err)?;
+    let (dt, w, f) = (slice1("dt", &dt)?, slice2("w_ib_b", &w_ib_b, 3)?, slice2("f_ib_b", &f_ib_b, 3)?);
+    let (th, dv) = py.detach(|| increments_from_rates(m, dt, w, f)).map_err(to_py_err)?;
+    Ok((rows_to_py(py, th, 3)?, rows_to_py(py, dv, 3)?))
+}
+
+/// Streaming strapdown navigator (one interval per `step`); see `schuler.strapdown.Navigator`.
+#[pyclass(name = "StrapdownNavigator", module = "schuler._core")]
+pub struct PyNavigator {
+    nav: Navigator,
+}
+
+#[pymethods]
+impl PyNavigator {
+    #[new]
+    #[pyo3(signature = (*, lat, lon, alt, v_n, q_nb, frame, coning, subsamples, altimeter_tau))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        lat: f64,
+        lon: f64,
+        alt: f64,
+        v_n: PyReadonlyArray1<'_, f64>,
+        q_nb: PyReadonlyArray1<'_, f64>,
+        frame: &str,
+        coning: &str,
+        subsamples: usize,
+        altimeter_tau: Option<f64>,
+    ) -> PyResult<Self> {
+        let cfg = config(frame, coning, subsamples, altimeter_tau)?;
+        let init = init_state(lat, lon, alt, slice1("v_n", &v_n)?, slice1("q_nb", &q_nb)?)?;
+        Ok(PyNavigator { nav: Navigator::new(cfg, init).map_err(to_py_err)? })
+    }
+
+    /// One interval: `theta_b`, `dv_b` flat (3·subsamples,) rad and m/s; `alt_ref` m or None.
+    #[pyo3(signature = (dt, theta_b, dv_b, alt_ref))]
+    fn step(&mut self, dt: f64, theta_b: PyReadonlyArray1<'_, f64>, dv_b: PyReadonlyArray1<'_, f64>, alt_ref: Option<f64>) -> PyResult<()> {
+        let (th, dv) = (slice1("theta_b", &theta_b)?, slice1("dv_b", &dv_b)?);
+        self.nav.step_with_altimeter(dt, th, dv, alt_ref).map_err(to_py_err)
+    }
+
+    /// A chunk of intervals (GIL released); returns the decimated rows of this chunk.
+    #[pyo3(signature = (dt, theta_b, dv_b, *, altimeter, output_every, extras))]
+    #[allow(clippy::too_many_arguments)]
+    fn run<'py>(
+        &mut self,
+        py: Python<'py>,
+        dt: PyReadonlyArray1<'py, f64>,
+        theta_b: PyReadonlyArray2<'py, f64>,
+        dv_b: PyReadonlyArray2<'py, f64>,
+        altimeter: Option<PyReadonlyArray1<'py, f64>>,
+        output_every: usize,
+        extras: bool,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let (dt, th, dv) = (slice1("dt", &dt)?, slice2("theta_b", &theta_b, 3)?, slice2("dv_b", &dv_b, 3)?);
+        let alt_ref = match &altimeter {
+            Some(a) => Some(slice1("altimeter", a)?),
+            None => None,
+        };
+        let nav = &mut self.nav;
+        let mut out = Solution::new(extras);
+        py.detach(|| nav.run(dt, th, dv, alt_ref, output_every, &mut out)).map_err(to_py_err)?;
+        solution_to_py(py, out)
+    }
+
+    /// Current state: dict with one row (`extras` adds the last-step outputs).
+    #[pyo3(signature = (*, extras))]
+    fn state<'py>(&self, py: Python<'py>, extras: bool) -> PyResult<Bound<'py, PyDict>> {
+        let mut out = Solution::new(extras);
+        out.push(&self.nav).map_err(to_py_err)?;
+        solution_to_py(py, out)
+    }
+
+    /// Time since the start, s.
+    #[getter]
+    fn t(&self) -> f64 {
+        self.nav.time()
+    }
+
+    /// Steps taken.
+    #[getter]
+    fn steps(&self) -> u64 {
+        self.nav.steps()
+    }
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(strapdown_integrate, m)?)?;
+    m.add_function(wrap_pyfunction!(strapdown_increments_from_rates, m)?)?;
+    m.add_class::<PyNavigator>()?;
+    Ok(())
+}
