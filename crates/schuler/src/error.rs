@@ -33,6 +33,9 @@ pub type Result<T> = std::result::Result<T, Error>;
 
 /// Refuses NaN and infinity in `values`, naming `arg` and the first bad index.
 pub fn check_finite(arg: &'static str, values: &[f64]) -> Result<()> {
+    if all_finite(values) {
+        return Ok(());
+    }
     match values.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
         Some(index) => Err(Error::NonFinite {
@@ -41,6 +44,26 @@ pub fn check_finite(arg: &'static str, values: &[f64]) -> Result<()> {
             value: values[index],
         }),
     }
+}
+
+/// Whether every value is finite: `x − x` is 0 for finite `x` and NaN for NaN/±inf, and eight
+/// independent sums let the loop vectorise (no early exit), ~0.3 instructions per value on
+/// long slices.
+#[inline]
+fn all_finite(values: &[f64]) -> bool {
+    if values.len() < 16 {
+        return values.iter().all(|v| v.is_finite()); // single items: no set-up cost
+    }
+    let mut acc = [0.0f64; 8];
+    let chunks = values.chunks_exact(8);
+    let tail = chunks.remainder();
+    for c in chunks {
+        for k in 0..8 {
+            acc[k] += c[k] - c[k];
+        }
+    }
+    let t: f64 = tail.iter().map(|v| v - v).sum();
+    (acc.iter().sum::<f64>() + t) == 0.0
 }
 
 /// Refuses a geodetic latitude outside [−π/2, π/2] (and NaN).
@@ -64,6 +87,33 @@ pub fn check_rows(arg: &'static str, values: &[f64], width: usize) -> Result<usi
             arg,
             expected: format!("a length that is a multiple of {width} (rows of {width})"),
             got: format!("length {}", values.len()),
+        })
+    }
+}
+
+/// Refuses a slice whose length is not `len`.
+pub fn check_len(arg: &'static str, values: &[f64], len: usize) -> Result<()> {
+    if values.len() == len {
+        Ok(())
+    } else {
+        Err(Error::Shape {
+            arg,
+            expected: format!("length {len}"),
+            got: format!("length {}", values.len()),
+        })
+    }
+}
+
+/// Refuses a row-major slice that is not exactly `n` rows of `width`.
+pub fn check_n_rows(arg: &'static str, values: &[f64], width: usize, n: usize) -> Result<()> {
+    let rows = check_rows(arg, values, width)?;
+    if rows == n {
+        Ok(())
+    } else {
+        Err(Error::Shape {
+            arg,
+            expected: format!("{n} rows of {width}"),
+            got: format!("{rows} rows"),
         })
     }
 }

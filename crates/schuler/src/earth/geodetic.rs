@@ -11,9 +11,8 @@
 //!   surface point (at the centre: the north pole, h = −b). Longitude is returned in (−π, π];
 //!   on the polar axis it is 0.
 
-use crate::earth::radii::check_len;
 use crate::earth::Ellipsoid;
-use crate::error::{check_finite, check_latitude, check_rows, Result};
+use crate::error::{check_finite, check_latitude, check_len, check_rows, Result};
 use std::f64::consts::PI;
 
 /// A geodetic position on an ellipsoid.
@@ -46,9 +45,18 @@ impl Ellipsoid {
     pub(crate) fn lla_to_ecef_unchecked(&self, p: Geodetic) -> [f64; 3] {
         let (s, c) = p.lat.sin_cos();
         let (sl, cl) = p.lon.sin_cos();
-        let n = self.a / (1.0 - self.e2() * s * s).sqrt();
-        let rho = (n + p.alt) * c;
-        [rho * cl, rho * sl, (n * (1.0 - self.e2()) + p.alt) * s]
+        let (rho, z) = self.meridian_rz(s, c, p.alt);
+        [rho * cl, rho * sl, z]
+    }
+
+    /// Meridian-plane coordinates (R, Z), m, of the point at height `alt` (m) whose geodetic
+    /// latitude has sine `sin_lat` and cosine `cos_lat`: R = (N + h) cos φ from the rotation
+    /// axis, Z = (N(1 − e²) + h) sin φ above the equator. Takes the sine and cosine so that
+    /// callers that also need them (normal gravity's NED projection) compute them once.
+    pub(crate) fn meridian_rz(&self, sin_lat: f64, cos_lat: f64, alt: f64) -> (f64, f64) {
+        let e2 = self.e2();
+        let n = self.a / (1.0 - e2 * sin_lat * sin_lat).sqrt();
+        ((n + alt) * cos_lat, (n * (1.0 - e2) + alt) * sin_lat)
     }
 
     /// Geodetic coordinates of the ECEF point `r_e` (m); exact for every finite point (see the
@@ -60,14 +68,17 @@ impl Ellipsoid {
 
     pub(crate) fn ecef_to_lla_unchecked(&self, r_e: [f64; 3]) -> Geodetic {
         let [x, y, z] = r_e;
-        let r = x.hypot(y);
-        let (slam, clam) = if r != 0.0 { (y / r, x / r) } else { (0.0, 1.0) };
-        let mut lon = slam.atan2(clam);
+        let r = hypot(x, y);
+        // atan2(y, x) directly (no division by r: one rounding fewer); the polar axis gives 0.
+        let mut lon = if r != 0.0 { y.atan2(x) } else { 0.0 };
         if lon == -PI {
             lon = PI; // atan2(−0, −1) = −π; the range is (−π, π]
         }
         let (sphi, cphi, alt) = self.vermeille(r, z);
-        Geodetic { lat: sphi.atan2(cphi), lon, alt }
+        // cos φ ≥ 0 always (+0 at the poles, where the ratio is ±inf and atan gives ±π/2), so
+        // atan of the ratio is atan2 at half the cost; the quotient's rounding moves φ by at
+        // most 2⁻⁵⁴ rad.
+        Geodetic { lat: (sphi / cphi).atan(), lon, alt }
     }
 
     /// Vermeille's closed form in the meridian plane: (sin φ, cos φ, h) (unnormalised sine and
@@ -77,7 +88,7 @@ impl Ellipsoid {
         let e2 = self.e2();
         let e2m = 1.0 - e2;
         let e4 = e2 * e2;
-        let dist = r.hypot(z);
+        let dist = hypot(r, z);
         if dist > 2.0 * a / f64::EPSILON {
             // So far away that the earth is a point; avoids overflow below.
             return (z, r, dist);
@@ -95,7 +106,7 @@ impl Ellipsoid {
             // (k → 0 there gives 0/0): nearest surface point is off the plane.
             let zz = ((e4 - p) / e2m).sqrt();
             let xx = p.sqrt();
-            let h = zz.hypot(xx);
+            let h = hypot(zz, xx);
             let sphi = if z_sign < 0.0 { -zz / h } else { zz / h };
             return (sphi, xx / h, -a * e2m * h / e2);
         }
@@ -109,7 +120,7 @@ impl Ellipsoid {
             let mut t3 = s + r3;
             // The sign of the root that maximises |T3| avoids cancellation.
             t3 += if t3 < 0.0 { -disc.sqrt() } else { disc.sqrt() };
-            let t = t3.cbrt();
+            let t = cbrt(t3);
             u += t + if t != 0.0 { r2 / t } else { 0.0 };
         } else {
             // Three real roots; pick the one without cancellation (disc < 0 implies rr < 0).
@@ -122,8 +133,8 @@ impl Ellipsoid {
         let k = uv / ((uv + w * w).sqrt() + w);
         let k2 = k + e2;
         let d = k * r / k2;
-        let hh = (z / k).hypot(r / k2);
-        let alt = (1.0 - e2m / k) * d.hypot(z);
+        let hh = hypot(z / k, r / k2);
+        let alt = (1.0 - e2m / k) * hypot(d, z);
         ((z / k) / hh, (r / k2) / hh, alt)
     }
 
@@ -168,6 +179,57 @@ impl Ellipsoid {
     }
 }
 
+/// `√(x² + y²)` without the cost of libm's `hypot` (~50 instructions, correctly scaled for
+/// every input) where the squares can neither overflow nor lose digits to underflow: the larger
+/// of `|x|, |y|` within [1e-150, 1e150]. There the plain form is within 1.5 ulp; outside it
+/// (and for NaN/inf) falls back to `f64::hypot`.
+#[inline]
+pub(crate) fn hypot(x: f64, y: f64) -> f64 {
+    let m = x.abs().max(y.abs());
+    if m > 1e-150 && m < 1e150 {
+        (x * x + y * y).sqrt()
+    } else {
+        x.hypot(y)
+    }
+}
+
+/// Real cube root, error < 0.667 ulp, ~35 instructions (Rust's `f64::cbrt` is the correctly
+/// rounded CORE-MATH port, ~140). The method of FreeBSD/musl `s_cbrt.c` (Sun Microsystems
+/// 1993, B. Evans 2005): exponent/3 by integer arithmetic, a polynomial for 1/∛ to 23 bits,
+/// rounded to 21 bits so that `t²` is exact, then one Newton step in double precision.
+#[inline]
+pub(crate) fn cbrt(x: f64) -> f64 {
+    const B1: u32 = 715_094_163; // (1023 − 1023/3 − 0.03306235651) · 2²⁰
+    const B2: u32 = 696_219_795; // (1023 − 1023/3 − 54/3 − 0.03306235651) · 2²⁰
+    const P0: f64 = 1.875_951_824_271_770_096_43;
+    const P1: f64 = -1.884_979_795_433_771_698_75;
+    const P2: f64 = 1.621_429_720_105_354_466_140;
+    const P3: f64 = -0.758_397_934_778_766_047_437;
+    const P4: f64 = 0.145_996_192_886_612_446_982;
+    let mut hx = ((x.to_bits() >> 32) as u32) & 0x7fff_ffff;
+    if hx >= 0x7ff0_0000 {
+        return x + x; // NaN, ±inf
+    }
+    if hx < 0x0010_0000 {
+        // zero or subnormal: scale by 2⁵⁴ first
+        hx = (((x * f64::from_bits(0x4350_0000_0000_0000)).to_bits() >> 32) as u32) & 0x7fff_ffff;
+        if hx == 0 {
+            return x;
+        }
+        hx = hx / 3 + B2;
+    } else {
+        hx = hx / 3 + B1;
+    }
+    let mut t = f64::from_bits((x.to_bits() & (1u64 << 63)) | ((hx as u64) << 32));
+    let r = (t * t) * (t / x);
+    t *= (P0 + r * (P1 + r * P2)) + ((r * r) * r) * (P3 + r * P4);
+    t = f64::from_bits((t.to_bits().wrapping_add(0x8000_0000)) & 0xffff_ffff_c000_0000);
+    let s = t * t; // exact
+    let r = x / s;
+    let w = t + t;
+    let r = (r - t) / (w + r);
+    t + t * r
+}
 
 #[cfg(test)]
 mod tests {
@@ -179,6 +241,35 @@ mod tests {
         let g = e.ecef_to_lla([0.0, 0.0, 0.0]).unwrap();
         assert!((g.lat - PI / 2.0).abs() < 1e-15);
         assert!((g.alt + e.b()).abs() < 1e-8, "{}", g.alt);
+    }
+
+    /// Oracle: `f64::cbrt` (correctly rounded); within 1 ulp over 60 decades, signs, zero,
+    /// subnormals and non-finite values.
+    #[test]
+    fn cbrt_within_one_ulp_of_correctly_rounded() {
+        let mut x = 1e-310_f64;
+        while x < 1e300 {
+            for v in [x, -x, x * 1.2345678901, -x * 7.654321] {
+                let (got, exact) = (cbrt(v), v.cbrt());
+                assert!((got - exact).abs() <= exact.abs() * f64::EPSILON, "{v}: {got} vs {exact}");
+            }
+            x *= 1.37;
+        }
+        assert_eq!(cbrt(0.0).to_bits(), 0.0f64.to_bits());
+        assert_eq!(cbrt(-0.0).to_bits(), (-0.0f64).to_bits());
+        assert_eq!(cbrt(-27.0), -3.0);
+        assert!(cbrt(f64::NAN).is_nan());
+        assert_eq!(cbrt(f64::NEG_INFINITY), f64::NEG_INFINITY);
+    }
+
+    /// Oracle: `f64::hypot`; the fast form stays within 2 ulp, and extreme inputs fall back.
+    #[test]
+    fn hypot_matches_libm() {
+        for (x, y) in [(3.0, 4.0), (1e-200, 1e-200), (1e200, -1e200), (6.4e6, 1e-3), (0.0, -0.0), (-2.5e-160, 1e-140)] {
+            let (got, exact) = (hypot(x, y), f64::hypot(x, y));
+            assert!((got - exact).abs() <= 2.0 * exact * f64::EPSILON, "{x} {y}: {got} vs {exact}");
+        }
+        assert!(hypot(f64::NAN, 1.0).is_nan() && hypot(f64::INFINITY, f64::NAN).is_infinite());
     }
 
     #[test]

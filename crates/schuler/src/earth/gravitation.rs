@@ -14,9 +14,8 @@
 //! [`crate::earth::normal_gravity::NormalGravity::gravitation_e`]; the two differ by the J4 and
 //! higher terms, at most ~3e-5 m/s² near the surface.
 
-use crate::earth::normal_gravity::{check_out, check_same_len};
 use crate::earth::wgs84::{WGS84_A, WGS84_GM, WGS84_OMEGA_IE};
-use crate::error::{check_finite, check_rows, Error, Result};
+use crate::error::{check_finite, check_len, check_rows, Error, Result};
 
 /// Fully normalized second-degree zonal coefficient C̄2,0 of the WGS84 ellipsoid's normal
 /// gravitational potential, dimensionless (NIMA TR8350.2 Table 3.4 / 3.1 of the 1997 edition:
@@ -101,7 +100,7 @@ impl J2Gravity {
 
     fn batch(&self, r_e: &[f64], out: &mut [f64], f: fn(&Self, &[f64; 3]) -> Result<[f64; 3]>) -> Result<()> {
         let n = check_rows("r_e", r_e, 3)?;
-        check_out(out.len(), 3 * n)?;
+        check_len("out", out, 3 * n)?;
         for (row, r) in out.chunks_exact_mut(3).zip(r_e.chunks_exact(3)) {
             row.copy_from_slice(&f(self, &[r[0], r[1], r[2]])?);
         }
@@ -134,8 +133,8 @@ pub fn centrifugal_acceleration(omega: &[f64; 3], r: &[f64; 3]) -> [f64; 3] {
 pub fn centrifugal_acceleration_batch(omega: &[f64], r: &[f64], out: &mut [f64]) -> Result<()> {
     let n = check_rows("omega", omega, 3)?;
     check_rows("r", r, 3)?;
-    check_same_len("r", r.len(), omega.len())?;
-    check_out(out.len(), 3 * n)?;
+    check_len("r", r, omega.len())?;
+    check_len("out", out, 3 * n)?;
     check_finite("omega", omega)?;
     check_finite("r", r)?;
     for ((row, w), p) in out.chunks_exact_mut(3).zip(omega.chunks_exact(3)).zip(r.chunks_exact(3)) {

@@ -21,9 +21,9 @@
 //!   earth (ρ_z = 0), so α̇ = v_E tanφ/(r_T+h) and w_ew_w = [c_wn·(horizontal w_en_n); 0].
 
 use crate::earth::geodetic::Geodetic;
-use crate::earth::radii::{check_len, check_n_rows, check_off_axis};
+use crate::earth::radii::check_off_axis;
 use crate::earth::Ellipsoid;
-use crate::error::{check_finite, check_latitude, check_rows, Error, Result};
+use crate::error::{check_finite, check_latitude, check_len, check_n_rows, check_rows, Error, Result};
 use nalgebra::{Matrix3, Vector3};
 
 /// c_ne (v_n = c_ne · v_e) at geodetic latitude `lat` and longitude `lon` (rad).

@@ -38,8 +38,9 @@
 
 use std::sync::LazyLock;
 
+use crate::earth::geodetic::hypot;
 use crate::earth::wgs84::Ellipsoid;
-use crate::error::{check_finite, check_latitude, check_rows, Error, Result};
+use crate::error::{check_finite, check_latitude, check_len, check_rows, Error, Result};
 
 /// The normal gravity field of a rotating level ellipsoid: the four defining constants plus the
 /// derived quantities (γ_e, γ_p, k, m, J2, U0) computed once in [`NormalGravity::new`].
@@ -66,10 +67,31 @@ pub struct NormalGravity {
 static WGS84_NORMAL_GRAVITY: LazyLock<NormalGravity> =
     LazyLock::new(|| NormalGravity::new(Ellipsoid::WGS84).expect("WGS84 constants are valid"));
 
+/// Most terms [`alternating_series`] sums (s < 0.1 needs at most ~18).
+const SERIES_TERMS: usize = 40;
+
+/// The coefficients `c(k)`, k = 1..=40, of the q series, `2k / ((2k+1)(2k+3))`, and of the q'
+/// series, `6 / ((2k+1)(2k+3))`, evaluated once at compile time (the same IEEE operations as at
+/// run time, so the sums are unchanged; the loop no longer divides per term).
+const Q_COEFFS: [f64; SERIES_TERMS] = series_coeffs(false);
+const QP_COEFFS: [f64; SERIES_TERMS] = series_coeffs(true);
+
+const fn series_coeffs(prime: bool) -> [f64; SERIES_TERMS] {
+    let mut c = [0.0; SERIES_TERMS];
+    let mut i = 0;
+    while i < SERIES_TERMS {
+        let k = (i + 1) as f64;
+        let num = if prime { 6.0 } else { 2.0 * k };
+        c[i] = num / ((2.0 * k + 1.0) * (2.0 * k + 3.0));
+        i += 1;
+    }
+    c
+}
+
 /// `q(u)/z³` with `z = E/u`, as a function of `s = z²` (see the module docs).
 fn q_scaled(s: f64) -> f64 {
     if s < 0.1 {
-        alternating_series(s, |k| 2.0 * k / ((2.0 * k + 1.0) * (2.0 * k + 3.0)))
+        alternating_series(s, &Q_COEFFS)
     } else {
         let z = s.sqrt();
         0.5 * ((1.0 + 3.0 / s) * z.atan() - 3.0 / z) / (s * z)
@@ -79,19 +101,20 @@ fn q_scaled(s: f64) -> f64 {
 /// `q'(u)/z²` with `z = E/u`, as a function of `s = z²` (see the module docs).
 fn qp_scaled(s: f64) -> f64 {
     if s < 0.1 {
-        alternating_series(s, |k| 6.0 / ((2.0 * k + 1.0) * (2.0 * k + 3.0)))
+        alternating_series(s, &QP_COEFFS)
     } else {
         let z = s.sqrt();
         (3.0 * (1.0 + 1.0 / s) * (1.0 - z.atan() / z) - 1.0) / s
     }
 }
 
-/// `Σ_{k≥1} (−1)^(k+1) c(k) s^(k−1)` for `0 ≤ s < 0.1`, summed until the terms stop mattering.
-fn alternating_series(s: f64, c: impl Fn(f64) -> f64) -> f64 {
+/// `Σ_{k≥1} (−1)^(k+1) c(k) s^(k−1)` for `0 ≤ s < 0.1` (`coeffs[k − 1] = c(k)`), summed until
+/// the terms stop mattering.
+fn alternating_series(s: f64, coeffs: &[f64; SERIES_TERMS]) -> f64 {
     let mut sum = 0.0;
     let mut power = 1.0; // (−s)^(k−1)
-    for k in 1..=40 {
-        let term = c(k as f64) * power;
+    for &c in coeffs {
+        let term = c * power;
         sum += term;
         if term.abs() <= 1e-18 * sum.abs() {
             break;
@@ -99,15 +122,6 @@ fn alternating_series(s: f64, c: impl Fn(f64) -> f64) -> f64 {
         power *= -s;
     }
     sum
-}
-
-/// Distance from the rotation axis `R` and height along the axis `Z` (m) of the point at
-/// geodetic latitude `lat` (rad) and ellipsoidal height `h` (m). Private on purpose: the public
-/// geodetic conversions live in `earth::geodetic`; this is the two-line special case needed here.
-fn meridian_rz(a: f64, e2: f64, lat: f64, h: f64) -> (f64, f64) {
-    let (s, c) = lat.sin_cos();
-    let n = a / (1.0 - e2 * s * s).sqrt();
-    ((n + h) * c, (n * (1.0 - e2) + h) * s)
 }
 
 /// Gravitational part of the normal field at one meridian-plane point.
@@ -225,7 +239,7 @@ impl NormalGravity {
         // u² from R² + Z² = u² + E² cos²β... solved as the positive root (H&M Eq. 6-8), with the
         // P < 0 branch rearranged so that it does not cancel.
         let p = r * r + z * z - e2;
-        let disc = p.hypot(2.0 * e * z);
+        let disc = hypot(p, 2.0 * e * z);
         let u2 = if p >= 0.0 { 0.5 * (p + disc) } else { 2.0 * e2 * z * z / (disc - p) };
         let u = u2.sqrt();
         if !(u > 0.0 && u.is_finite()) {
@@ -241,7 +255,7 @@ impl NormalGravity {
         // β from tan β = Z √(u²+E²) / (R u), normalized so that R = 0 gives cos β = 0 exactly.
         let (sb, cb) = {
             let (ys, xs) = (z * ue, r * u);
-            let h = ys.hypot(xs);
+            let h = hypot(ys, xs);
             (ys / h, xs / h)
         };
         let invw = ue / (u2 + e2 * sb * sb).sqrt(); // 1/w, H&M Eq. 2-63
@@ -272,11 +286,11 @@ impl NormalGravity {
     pub fn gravity_n_and_potential(&self, lat: f64, h: f64) -> Result<([f64; 3], f64)> {
         check_latitude("lat", lat)?;
         check_finite("alt", &[h])?;
-        let (r, z) = meridian_rz(self.ellipsoid.a, self.e2, lat, h);
+        let (sl, cl) = lat.sin_cos(); // once: for (R, Z) and for the NED projection
+        let (r, z) = self.ellipsoid.meridian_rz(sl, cl, h);
         let g = self.gravitation_rz(r, z)?;
         let w2 = self.ellipsoid.omega * self.ellipsoid.omega;
         let gr = g.g_r + w2 * r; // + centrifugal ω² R, outward from the axis
-        let (sl, cl) = lat.sin_cos();
         // NED at geodetic latitude: north = (−sin φ, cos φ), up = (cos φ, sin φ) in (R, Z).
         let north = -sl * gr + cl * g.g_z;
         let down = -(cl * gr + sl * g.g_z);
@@ -295,7 +309,7 @@ impl NormalGravity {
     /// and the gravitational potential V0, m²/s² (positive convention).
     pub fn gravitation_e_and_potential(&self, r_e: &[f64; 3]) -> Result<([f64; 3], f64)> {
         check_finite("r_e", r_e)?;
-        let r = r_e[0].hypot(r_e[1]);
+        let r = hypot(r_e[0], r_e[1]);
         let g = self.gravitation_rz(r, r_e[2])?;
         let (cl, sl) = if r > 0.0 { (r_e[0] / r, r_e[1] / r) } else { (1.0, 0.0) };
         Ok(([g.g_r * cl, g.g_r * sl, g.g_z], g.v0))
@@ -329,8 +343,8 @@ impl NormalGravity {
     /// Batched [`NormalGravity::gravity_n`]: `lat` (rad) and `h` (m) of length n, `out` of
     /// length 3n receives row-major NED rows `[north, east, down]`, m/s². Allocates nothing.
     pub fn gravity_n_batch(&self, lat: &[f64], h: &[f64], out: &mut [f64]) -> Result<()> {
-        check_same_len("alt", h.len(), lat.len())?;
-        check_out(out.len(), 3 * lat.len())?;
+        check_len("alt", h, lat.len())?;
+        check_len("out", out, 3 * lat.len())?;
         check_finite("lat", lat)?;
         check_finite("alt", h)?;
         for ((row, &la), &hi) in out.chunks_exact_mut(3).zip(lat).zip(h) {
@@ -341,7 +355,7 @@ impl NormalGravity {
 
     /// Batched [`NormalGravity::surface_gravity`]: `out[i] = γ(lat[i])`, m/s². Allocates nothing.
     pub fn surface_gravity_batch(&self, lat: &[f64], out: &mut [f64]) -> Result<()> {
-        check_out(out.len(), lat.len())?;
+        check_len("out", out, lat.len())?;
         for (o, &la) in out.iter_mut().zip(lat) {
             *o = self.surface_gravity(la)?;
         }
@@ -352,7 +366,7 @@ impl NormalGravity {
     /// `out` (n, 3) in m/s². Allocates nothing.
     pub fn gravitation_e_batch(&self, r_e: &[f64], out: &mut [f64]) -> Result<()> {
         let n = check_rows("r_e", r_e, 3)?;
-        check_out(out.len(), 3 * n)?;
+        check_len("out", out, 3 * n)?;
         for (row, r) in out.chunks_exact_mut(3).zip(r_e.chunks_exact(3)) {
             row.copy_from_slice(&self.gravitation_e(&[r[0], r[1], r[2]])?);
         }
@@ -367,18 +381,6 @@ fn atan_over(e: f64, u: f64) -> f64 {
     } else {
         (e / u).atan() / e
     }
-}
-
-pub(crate) fn check_same_len(arg: &'static str, got: usize, expected: usize) -> Result<()> {
-    if got == expected {
-        Ok(())
-    } else {
-        Err(Error::Shape { arg, expected: format!("length {expected}"), got: format!("length {got}") })
-    }
-}
-
-pub(crate) fn check_out(got: usize, expected: usize) -> Result<()> {
-    check_same_len("out", got, expected)
 }
 
 /// WGS84 normal gravity `g_n = [north, east, down]` (m/s², down positive) at geodetic
@@ -405,8 +407,14 @@ mod tests {
         let z = s.sqrt();
         let q_closed = 0.5 * ((1.0 + 3.0 / s) * z.atan() - 3.0 / z) / (s * z);
         let qp_closed = (3.0 * (1.0 + 1.0 / s) * (1.0 - z.atan() / z) - 1.0) / s;
-        let q_ser = alternating_series(s, |k| 2.0 * k / ((2.0 * k + 1.0) * (2.0 * k + 3.0)));
-        let qp_ser = alternating_series(s, |k| 6.0 / ((2.0 * k + 1.0) * (2.0 * k + 3.0)));
+        let q_ser = alternating_series(s, &Q_COEFFS);
+        let qp_ser = alternating_series(s, &QP_COEFFS);
+        // the tables hold exactly the coefficients the series formulas give
+        for k in 1..=SERIES_TERMS {
+            let kf = k as f64;
+            assert_eq!(Q_COEFFS[k - 1], 2.0 * kf / ((2.0 * kf + 1.0) * (2.0 * kf + 3.0)));
+            assert_eq!(QP_COEFFS[k - 1], 6.0 / ((2.0 * kf + 1.0) * (2.0 * kf + 3.0)));
+        }
         assert!((q_closed / q_ser - 1.0).abs() < 1e-12, "{q_closed} {q_ser}");
         assert!((qp_closed / qp_ser - 1.0).abs() < 1e-12, "{qp_closed} {qp_ser}");
     }

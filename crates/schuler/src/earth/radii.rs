@@ -13,7 +13,7 @@
 //! frame, [`crate::earth::local_frames`]).
 
 use crate::earth::Ellipsoid;
-use crate::error::{check_finite, check_latitude, check_rows, Error, Result};
+use crate::error::{check_finite, check_latitude, check_len, check_n_rows, Error, Result};
 
 /// Distance from the polar axis, m, below which the longitude rate (and the vertical transport
 /// rate, ∝ tan φ) is refused as undefined. At `lat = ±FRAC_PI_2` in f64, cos φ ≈ 6e-17 and the
@@ -136,33 +136,6 @@ pub(crate) fn check_off_axis(axis_distance: f64, lat: f64) -> Result<()> {
         })
     } else {
         Ok(())
-    }
-}
-
-/// Refuses a slice whose length is not `len`.
-pub(crate) fn check_len(arg: &'static str, values: &[f64], len: usize) -> Result<()> {
-    if values.len() == len {
-        Ok(())
-    } else {
-        Err(Error::Shape {
-            arg,
-            expected: format!("length {len}"),
-            got: format!("length {}", values.len()),
-        })
-    }
-}
-
-/// Refuses a row-major slice that is not exactly `n` rows of `width`.
-pub(crate) fn check_n_rows(arg: &'static str, values: &[f64], width: usize, n: usize) -> Result<()> {
-    let rows = check_rows(arg, values, width)?;
-    if rows == n {
-        Ok(())
-    } else {
-        Err(Error::Shape {
-            arg,
-            expected: format!("{n} rows of {width}"),
-            got: format!("{rows} rows"),
-        })
     }
 }
 
