@@ -83,14 +83,15 @@ pub fn quat_from_dcm(c: &Matrix3<f64>) -> Quat {
         )
     };
     let q = q.canonical();
-    let n = q.norm();
+    // |q| ≈ 1 (one component ≥ 1/2 by the pivot choice): the plain norm cannot overflow.
+    let n = q.norm_squared().sqrt();
     Quat::new(q.q0 / n, q.q1 / n, q.q2 / n, q.q3 / n)
 }
 
 /// Refuses a matrix that is not a rotation: `max |cᵀc − I| > UNIT_TOLERANCE` (1e-6) or
 /// `det c < 0` (a reflection), naming `arg`. NaN/inf fail the test too.
 pub fn check_dcm(arg: &'static str, c: &Matrix3<f64>) -> Result<()> {
-    let err = (c.transpose() * c - Matrix3::identity()).amax();
+    let err = orthonormality_error(c);
     if err.is_nan() || err > UNIT_TOLERANCE {
         return Err(Error::OutOfRange {
             arg,
@@ -109,6 +110,30 @@ pub fn check_dcm(arg: &'static str, c: &Matrix3<f64>) -> Result<()> {
         });
     }
     Ok(())
+}
+
+/// `max |cᵀc − I|` from the six distinct entries of the symmetric `cᵀc` (column dot
+/// products; 18 mul instead of nalgebra's full 27-mul product and 9-entry scan). NaN if any
+/// entry of `c` is NaN.
+fn orthonormality_error(c: &Matrix3<f64>) -> f64 {
+    let col = |j: usize| [c[(0, j)], c[(1, j)], c[(2, j)]];
+    let (a, b, d) = (col(0), col(1), col(2));
+    let dot = |x: [f64; 3], y: [f64; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+    let e = [
+        dot(a, a) - 1.0,
+        dot(b, b) - 1.0,
+        dot(d, d) - 1.0,
+        dot(a, b),
+        dot(a, d),
+        dot(b, d),
+    ];
+    let max = e.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    // f64::max drops NaN; the sum keeps it
+    if e.iter().sum::<f64>().is_nan() {
+        f64::NAN
+    } else {
+        max
+    }
 }
 
 #[cfg(test)]

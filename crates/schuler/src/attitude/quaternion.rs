@@ -84,6 +84,12 @@ impl Quat {
         m * (a * a + b * b + c * c + d * d).sqrt()
     }
 
+    /// `q0² + q1² + q2² + q3²` (may overflow or underflow far from unit length; [`Quat::norm`]
+    /// is scaled and does not).
+    pub(crate) fn norm_squared(&self) -> f64 {
+        self.q0 * self.q0 + self.q1 * self.q1 + self.q2 * self.q2 + self.q3 * self.q3
+    }
+
     /// `q / |q|`; refuses a zero-norm or non-finite quaternion (`Error::OutOfRange` on `arg`).
     pub fn normalize_named(self, arg: &'static str) -> Result<Quat> {
         let n = self.norm();
@@ -111,7 +117,10 @@ impl Quat {
     /// Checks that `self` is a unit quaternion within [`UNIT_TOLERANCE`] (`| |q| − 1 | ≤ 1e-6`)
     /// and returns it normalized; anything farther from unit length is refused, naming `arg`.
     pub fn unit_checked(self, arg: &'static str) -> Result<Quat> {
-        let n = self.norm();
+        // Within the tolerance the squares can neither overflow nor underflow, so the plain
+        // norm is as accurate as the scaled [`Quat::norm`] at a third of the cost; anything it
+        // refuses is reported with the scaled norm.
+        let n = self.norm_squared().sqrt();
         if (n - 1.0).abs() <= UNIT_TOLERANCE {
             Ok(Quat::new(
                 self.q0 / n,
@@ -120,6 +129,7 @@ impl Quat {
                 self.q3 / n,
             ))
         } else {
+            let n = self.norm();
             Err(Error::OutOfRange {
                 arg,
                 message: format!(

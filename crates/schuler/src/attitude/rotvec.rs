@@ -20,12 +20,18 @@ use super::skew::skew;
 pub const SMALL_ANGLE_SERIES_BELOW: f64 = 1e-3;
 
 /// `sin(θ/2)/θ`, the vector-part factor of `exp` (→ 1/2 as θ → 0).
+#[cfg(test)]
 fn half_sinc_half(theta: f64) -> f64 {
+    half_sinc_half_from(theta, (0.5 * theta).sin())
+}
+
+/// `sin(θ/2)/θ` given `sin(θ/2)` (computed with the cosine by one `sin_cos`).
+fn half_sinc_half_from(theta: f64, sin_half: f64) -> f64 {
     if theta < SMALL_ANGLE_SERIES_BELOW {
         let t2 = theta * theta;
         0.5 * (1.0 - t2 / 24.0 * (1.0 - t2 / 80.0))
     } else {
-        (0.5 * theta).sin() / theta
+        sin_half / theta
     }
 }
 
@@ -34,7 +40,8 @@ fn half_sinc_half(theta: f64) -> f64 {
 /// (angles beyond π give `q0 < 0`, the same rotation as the canonical one).
 pub fn quat_from_rotvec(rv: &Vector3<f64>) -> Quat {
     let theta = rv.norm();
-    Quat::from_scalar_vector((0.5 * theta).cos(), &(rv * half_sinc_half(theta)))
+    let (s, c) = (0.5 * theta).sin_cos();
+    Quat::from_scalar_vector(c, &(rv * half_sinc_half_from(theta, s)))
 }
 
 /// Logarithm map: rotation vector (rad) of the unit quaternion `q`, with angle `θ ∈ [0, π]`.
@@ -50,7 +57,14 @@ pub fn rotvec_from_quat(q: Quat) -> Vector3<f64> {
         let x2 = (s / q.q0) * (s / q.q0);
         2.0 / q.q0 * (1.0 - x2 * (1.0 / 3.0 - x2 * (1.0 / 5.0 - x2 / 7.0)))
     } else {
-        2.0 * s.atan2(q.q0) / s
+        // θ/2 = atan2(s, q0) ∈ [0, π/2] (both ≥ 0), as atan of the ratio ≤ 1: half the cost of
+        // libm's atan2, within an ulp of it.
+        let half = if s <= q.q0 {
+            (s / q.q0).atan()
+        } else {
+            std::f64::consts::FRAC_PI_2 - (q.q0 / s).atan()
+        };
+        2.0 * half / s
     };
     qv * factor
 }
@@ -67,10 +81,11 @@ pub fn dcm_from_rotvec(rv: &Vector3<f64>) -> Matrix3<f64> {
         let b = 0.5 * (1.0 - t2 / 12.0 * (1.0 - t2 / 30.0 * (1.0 - t2 / 56.0))); // (1 − cos θ)/θ²
         Matrix3::identity() + k * a + k * k * b
     } else {
-        // unit axis form: no overflow of θ² for huge inputs, no cancellation in 1 − cos θ
+        // unit axis form: no overflow of θ² for huge inputs, no cancellation in 1 − cos θ;
+        // sin θ = 2 sin(θ/2) cos(θ/2) and 1 − cos θ = 2 sin²(θ/2) from one sin_cos
         let ku = k / theta;
-        let s = (0.5 * theta).sin();
-        Matrix3::identity() + ku * theta.sin() + ku * ku * (2.0 * s * s)
+        let (s, c) = (0.5 * theta).sin_cos();
+        Matrix3::identity() + ku * (2.0 * s * c) + ku * ku * (2.0 * s * s)
     }
 }
 
