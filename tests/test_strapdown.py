@@ -12,23 +12,20 @@ import numpy as np
 import pytest
 
 import schuler.strapdown as sd
-from schuler import _core
+from schuler import attitude as att
+from schuler.earth import gravity
 
 LAT, LON, ALT = np.radians(45.0), np.radians(7.0), 120.0
 OMEGA = 7.292115e-5
 
 
-def _quat_from_euler(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    return _core.quat_from_euler(np.array([roll]), np.array([pitch]), np.array([yaw]))[0]
-
-
-Q0 = _quat_from_euler(0.1, -0.2, 2.0)
+Q0 = att.quat_from_euler(roll=0.1, pitch=-0.2, yaw=2.0)
 
 
 def _stationary(dt: float, n: int, lat: float = LAT, alt: float = ALT, q: np.ndarray = Q0) -> tuple[np.ndarray, np.ndarray]:
-    c_nb = _core.dcm_from_quat(q[None, :])[0]
+    c_nb = att.dcm_from_quat(q)
     w_n = np.array([OMEGA * np.cos(lat), 0.0, -OMEGA * np.sin(lat)])
-    g_n = _core.normal_gravity_n(np.array([lat]), np.array([alt]))[0]
+    g_n = gravity.gravity_n(lat, alt)
     th = np.tile(c_nb.T @ w_n * dt, (n, 1))
     dv = np.tile(-(c_nb.T @ g_n) * dt, (n, 1))
     return th, dv
@@ -55,12 +52,12 @@ def test_stationary_ten_minutes_100hz(frame: str) -> None:
     horiz = np.hypot((r.lat - LAT) * rm, (r.lon - LON) * rm * np.cos(LAT))
     assert horiz.max() < 1e-4
     # attitude error angle from q0* q
-    dq = _core.quat_multiply(np.tile(_core.quat_conjugate(Q0[None, :]), (61, 1)), r.q_nb)
-    ang = np.linalg.norm(_core.rotvec_from_quat(dq), axis=1)
+    dq = att.quat_multiply(att.quat_conjugate(Q0), r.q_nb)
+    ang = np.linalg.norm(att.rotvec_from_quat(dq), axis=1)
     assert ang.max() < 1e-10
     assert r.t[-1] == pytest.approx(600.0, abs=1e-9)
-    e = _core.euler_from_quat(Q0[None, :])
-    assert r.roll[-1] == pytest.approx(e[0][0], abs=1e-10) and r.yaw[-1] == pytest.approx(e[2][0], abs=1e-10)
+    roll, _, yaw = att.euler_from_quat(Q0)
+    assert r.roll[-1] == pytest.approx(float(roll), abs=1e-10) and r.yaw[-1] == pytest.approx(float(yaw), abs=1e-10)
 
 
 @pytest.mark.parametrize("frame", sd.FRAMES)
@@ -96,11 +93,11 @@ def test_extra_outputs_of_figs_3_21_3_22() -> None:
     r = sd.integrate(dt, th, dv, lat=LAT, lon=LON, alt=ALT, v_n=np.zeros(3), q_nb=Q0, outputs=("f_b", "w_ib_n", "c_nb", "a_n", "w_ib_b"))
     assert r.f_b is not None and r.w_ib_n is not None and r.c_nb is not None and r.a_n is not None and r.w_ib_b is not None
     assert np.all(np.isnan(r.f_b[0]))
-    np.testing.assert_allclose(r.f_b[1:], dv[:1] / dt, rtol=1e-13)
+    np.testing.assert_allclose(r.f_b[1:], np.tile(dv[:1] / dt, (n, 1)), rtol=1e-13)
     # at rest: w_ib_n = earth rate in NED, acceleration 0, c_nb the initial DCM
     np.testing.assert_allclose(r.w_ib_n[1:], np.tile([OMEGA * np.cos(LAT), 0.0, -OMEGA * np.sin(LAT)], (n, 1)), atol=1e-18)
     np.testing.assert_allclose(r.a_n[1:], 0.0, atol=1e-11)
-    np.testing.assert_allclose(r.c_nb[-1], _core.dcm_from_quat(Q0[None, :])[0], atol=1e-13)
+    np.testing.assert_allclose(r.c_nb[-1], att.dcm_from_quat(Q0), atol=1e-13)
     assert sd.integrate(dt, th, dv, **INIT).f_b is None
 
 

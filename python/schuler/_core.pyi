@@ -185,6 +185,7 @@ def strapdown_increments_from_rates(
     dt: NDArray[np.float64], w_ib_b: NDArray[np.float64], f_ib_b: NDArray[np.float64], *, method: str
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
 
+@final
 class StrapdownNavigator:
     """Streaming strapdown navigator (one interval per step)."""
 
