@@ -339,9 +339,12 @@ impl Navigator {
         let h_m = h + 0.5 * self.dpos_prev.z;
         check_latitude("lat", lat_m)?;
         let w_ie = v3(self.ell.earth_rate_n(lat_m)?);
-        // transport rate at this mid-interval, extrapolated from the last two (it enters the
-        // velocity only through the small Coriolis/transport and ½ζ× terms)
-        let w_en_v = 1.5 * self.w_en_prev[0] - 0.5 * self.w_en_prev[1];
+        // transport rate at this mid-interval t_{k−½}, extrapolated linearly from the two
+        // previous mid-intervals t_{k−3/2}, t_{k−5/2}: 2 w(k−3/2) − w(k−5/2). (It enters the
+        // velocity through the Coriolis/transport and ½ζ× terms. A half-step lag here, e.g.
+        // 1.5 w0 − 0.5 w1, leaves a mean east bias −½T ω_turn tanφ ⟨v_N²⟩/R in a steady turn:
+        // 2e-7 m/s², 0.23 m after 1 h; pinned by `coordinated_turn_and_climb_one_hour_100hz`.)
+        let w_en_v = 2.0 * self.w_en_prev[0] - self.w_en_prev[1];
         let g = self.gcache.gravity_n(self.grav, lat_m, h_m)?;
         let dv = Self::velocity_change(&self.q, dv_sf_b, &w_ie, &w_en_v, &g, &v_mid, dt);
         let mut v1 = v0 + dv;
