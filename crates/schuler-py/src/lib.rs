@@ -10,6 +10,7 @@ mod earth;
 mod geoid;
 mod gravity;
 mod imu;
+mod performance;
 mod selftest;
 mod strapdown;
 mod trajectory;
@@ -26,5 +27,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     imu::register(m)?;
     trajectory::register(m)?;
     strapdown::register(m)?;
+    performance::register(m)?;
     Ok(())
 }

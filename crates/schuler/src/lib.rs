@@ -10,6 +10,7 @@ pub mod attitude;
 pub mod earth;
 pub mod error;
 pub mod imu;
+pub mod performance;
 pub mod strapdown;
 pub mod trajectory;
 
