@@ -9,16 +9,21 @@ from __future__ import annotations
 
 import sys
 import time
+from typing import Any
 
 import numpy as np
 
 import schuler.strapdown as sd
+from schuler.earth import gravity
 
 
-def inputs(n: int, dt: float) -> tuple[np.ndarray, np.ndarray]:
+def inputs(n: int, dt: float, lat: float, alt: float) -> tuple[np.ndarray, np.ndarray]:
+    """At-rest increments (earth rate, normal gravity; level, north) plus zero-mean wobbles."""
     t = np.arange(n) * dt
-    th = np.stack([1e-3 * np.sin(0.3 * t), np.full(n, 2e-3), np.full(n, 1e-4)], axis=1) * dt
-    dv = np.stack([0.3 * np.sin(0.1 * t), np.zeros(n), np.full(n, -9.80)], axis=1) * dt
+    w = 7.292115e-5 * np.array([np.cos(lat), 0.0, -np.sin(lat)])
+    g = gravity.gravity_n(lat, alt)
+    th = (w + np.stack([1e-3 * np.sin(0.3 * t), 2e-3 * np.cos(0.7 * t), 1e-3 * np.cos(0.2 * t)], axis=1)) * dt
+    dv = (-g + np.stack([0.3 * np.sin(0.1 * t), 0.2 * np.cos(0.05 * t), np.zeros(n)], axis=1)) * dt
     return th, dv
 
 
@@ -34,17 +39,18 @@ def best(fn, repeat: int = 3) -> float:
 def main() -> None:
     n = int(sys.argv[1]) if len(sys.argv) > 1 else 2_000_000
     dt = 0.01
-    th, dv = inputs(n, dt)
-    init = dict(lat=0.7, lon=0.2, alt=100.0, v_n=[100.0, 20.0, 0.0], q_nb=[1.0, 0.0, 0.0, 0.0])
+    th, dv = inputs(n, dt, 0.7, 100.0)
+    init: dict[str, Any] = dict(lat=0.7, lon=0.2, alt=100.0, v_n=[100.0, 20.0, 0.0], q_nb=[1.0, 0.0, 0.0, 0.0])
+    alt = np.full(n, 100.0)  # perfect altimeter: the free vertical channel would diverge
     rows = []
     for every in (1, 100):
-        s = best(lambda: sd.integrate(dt, th, dv, **init, output_every=every))
+        s = best(lambda: sd.integrate(dt, th, dv, **init, output_every=every, altimeter=alt))
         rows.append((f"schuler integrate, output_every={every}", n / s))
 
     def chunked() -> None:
-        nav = sd.Navigator(**init)
+        nav = sd.Navigator(**init, altimeter_tau=100.0)
         for a in range(0, n, 250_000):
-            nav.run(dt, th[a : a + 250_000], dv[a : a + 250_000], output_every=100)
+            nav.run(dt, th[a : a + 250_000], dv[a : a + 250_000], output_every=100, altimeter=alt[a : a + 250_000])
 
     rows.append(("schuler Navigator.run, 250k chunks, output_every=100", n / best(chunked)))
     print(f"{'configuration':<56} {'M samples/s':>12}")

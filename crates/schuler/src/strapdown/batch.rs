@@ -111,7 +111,7 @@ fn check_rows_finite(arg: &'static str, values: &[f64], width: usize) -> Result<
 fn check_batch(m: usize, dt: &[f64], theta_b: &[f64], dv_b: &[f64], altimeter: Option<&[f64]>) -> Result<usize> {
     let rows = theta_b.len() / 3;
     let shape_err = |arg, got: String| Error::Shape { arg, expected: format!("(n·{m}, 3) values with subsamples = {m}"), got };
-    if theta_b.len() % 3 != 0 || rows % m != 0 {
+    if !theta_b.len().is_multiple_of(3) || !rows.is_multiple_of(m) {
         return Err(shape_err("theta_b", format!("{} values", theta_b.len())));
     }
     if dv_b.len() != theta_b.len() {
@@ -169,7 +169,7 @@ impl Navigator {
             let rows = i * w..(i + 1) * w;
             self.step_with_altimeter(h, &theta_b[rows.clone()], &dv_b[rows], altimeter.map(|a| a[i]))
                 .map_err(|e| at_step(i, e))?;
-            if self.steps() % output_every as u64 == 0 {
+            if self.steps().is_multiple_of(output_every as u64) {
                 out.push(self).map_err(|e| at_step(i, e))?;
             }
         }
