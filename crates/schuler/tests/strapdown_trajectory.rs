@@ -68,6 +68,7 @@ fn check(name: &str, e: &Errors) {
 }
 
 #[test]
+#[cfg_attr(debug_assertions, ignore = "1 h at 100 Hz: run with --release (as CI does)")]
 fn figure8_one_hour_100hz_ned_wander_ecef() {
     let period = scenarios::figure8_period(100.0, 3.0 * DEG, 10.0).unwrap();
     let laps = (3600.0 / period).ceil() as usize + 1;
@@ -78,6 +79,7 @@ fn figure8_one_hour_100hz_ned_wander_ecef() {
 }
 
 #[test]
+#[cfg_attr(debug_assertions, ignore = "1 h at 100 Hz: run with --release (as CI does)")]
 fn coordinated_turn_and_climb_one_hour_100hz() {
     let turn = scenarios::coordinated_turn(30.0 * DEG, -70.0 * DEG, 3000.0, 150.0, 0.0, 2.0 * DEG, 20.0).unwrap();
     check("coordinated turn NED", &fly(&turn, MechFrame::Ned, 3600.0, 100.0));
