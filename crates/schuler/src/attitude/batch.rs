@@ -119,15 +119,9 @@ pub fn dcm_from_euler_batch(
 ) -> Result<()> {
     let n = euler_rows(roll, pitch, yaw)?;
     output_len(out, n, 9)?;
-    for (i, o) in out.chunks_exact_mut(9).enumerate() {
-        write_dcm(
-            o,
-            &dcm_from_euler(&Euler {
-                roll: roll[i],
-                pitch: pitch[i],
-                yaw: yaw[i],
-            }),
-        );
+    let angles = roll.iter().zip(pitch).zip(yaw);
+    for (o, ((&roll, &pitch), &yaw)) in out.chunks_exact_mut(9).zip(angles) {
+        write_dcm(o, &dcm_from_euler(&Euler { roll, pitch, yaw }));
     }
     Ok(())
 }
@@ -141,15 +135,9 @@ pub fn quat_from_euler_batch(
 ) -> Result<()> {
     let n = euler_rows(roll, pitch, yaw)?;
     output_len(out, n, 4)?;
-    for (i, o) in out.chunks_exact_mut(4).enumerate() {
-        write_quat(
-            o,
-            quat_from_euler(&Euler {
-                roll: roll[i],
-                pitch: pitch[i],
-                yaw: yaw[i],
-            }),
-        );
+    let angles = roll.iter().zip(pitch).zip(yaw);
+    for (o, ((&roll, &pitch), &yaw)) in out.chunks_exact_mut(4).zip(angles) {
+        write_quat(o, quat_from_euler(&Euler { roll, pitch, yaw }));
     }
     Ok(())
 }

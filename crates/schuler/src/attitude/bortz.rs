@@ -20,6 +20,7 @@
 
 use nalgebra::Vector3;
 
+use super::sincos::sin_cos;
 use crate::{Error, Result};
 
 /// `|ρ|` (rad) below which `c(|ρ|)` uses its Taylor series. At 0.1 the first omitted term,
@@ -38,7 +39,8 @@ pub fn bortz_coefficient(x: f64) -> f64 {
                 + x2 * (1.0 / 30240.0 + x2 * (1.0 / 1_209_600.0 + x2 / 47_900_160.0)))
     } else {
         let h = 0.5 * x;
-        (1.0 - h * h.cos() / h.sin()) / (x * x)
+        let (s, c) = sin_cos(h);
+        (1.0 - h * c / s) / (x * x)
     }
 }
 

@@ -7,6 +7,7 @@ use nalgebra::Matrix3;
 
 use super::dcm::dcm_from_quat;
 use super::quaternion::Quat;
+use super::sincos::sin_cos;
 
 /// Attitude of the body in NED as intrinsic Z-Y-X Euler angles (rad). Named fields only, so
 /// the order of the sequence (yaw, pitch, roll) can never be confused with argument order.
@@ -22,9 +23,9 @@ pub struct Euler {
 
 /// `c_nb = Rz(yaw) · Ry(pitch) · Rx(roll)` (`v_n = c_nb · v_b`), written out element by element.
 pub fn dcm_from_euler(e: &Euler) -> Matrix3<f64> {
-    let (sr, cr) = e.roll.sin_cos();
-    let (sp, cp) = e.pitch.sin_cos();
-    let (sy, cy) = e.yaw.sin_cos();
+    let (sr, cr) = sin_cos(e.roll);
+    let (sp, cp) = sin_cos(e.pitch);
+    let (sy, cy) = sin_cos(e.yaw);
     Matrix3::new(
         cp * cy,
         sr * sp * cy - cr * sy,
@@ -47,7 +48,7 @@ pub fn dcm_from_euler(e: &Euler) -> Matrix3<f64> {
 pub fn euler_from_dcm(c: &Matrix3<f64>) -> Euler {
     let yaw = c[(1, 0)].atan2(c[(0, 0)]);
     let pitch = (-c[(2, 0)]).atan2(c[(0, 0)].hypot(c[(1, 0)]));
-    let (sy, cy) = yaw.sin_cos();
+    let (sy, cy) = sin_cos(yaw);
     let m22 = cy * c[(1, 1)] - sy * c[(0, 1)];
     let m23 = cy * c[(1, 2)] - sy * c[(0, 2)];
     let roll = (-m23).atan2(m22);
@@ -57,9 +58,9 @@ pub fn euler_from_dcm(c: &Matrix3<f64>) -> Euler {
 /// `q_nb = qz(yaw) ⊗ qy(pitch) ⊗ qx(roll)` (same rotation as [`dcm_from_euler`]), returned with
 /// `q0 ≥ 0`.
 pub fn quat_from_euler(e: &Euler) -> Quat {
-    let (sr, cr) = (0.5 * e.roll).sin_cos();
-    let (sp, cp) = (0.5 * e.pitch).sin_cos();
-    let (sy, cy) = (0.5 * e.yaw).sin_cos();
+    let (sr, cr) = sin_cos(0.5 * e.roll);
+    let (sp, cp) = sin_cos(0.5 * e.pitch);
+    let (sy, cy) = sin_cos(0.5 * e.yaw);
     Quat::new(
         cr * cp * cy + sr * sp * sy,
         sr * cp * cy - cr * sp * sy,

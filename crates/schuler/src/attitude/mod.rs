@@ -21,6 +21,7 @@ pub mod euler;
 pub mod frames;
 pub mod quaternion;
 pub mod rotvec;
+pub(crate) mod sincos;
 pub mod skew;
 
 pub use bortz::{bortz_noncommutative, bortz_rate, BORTZ_SERIES_BELOW};

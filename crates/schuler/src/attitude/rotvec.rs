@@ -14,6 +14,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::dcm::quat_from_dcm;
 use super::quaternion::Quat;
+use super::sincos::sin_cos;
 use super::skew::skew;
 
 /// Rotation angle (rad) below which the exp/log coefficients use their Taylor series.
@@ -40,7 +41,7 @@ fn half_sinc_half_from(theta: f64, sin_half: f64) -> f64 {
 /// (angles beyond π give `q0 < 0`, the same rotation as the canonical one).
 pub fn quat_from_rotvec(rv: &Vector3<f64>) -> Quat {
     let theta = rv.norm();
-    let (s, c) = (0.5 * theta).sin_cos();
+    let (s, c) = sin_cos(0.5 * theta);
     Quat::from_scalar_vector(c, &(rv * half_sinc_half_from(theta, s)))
 }
 
@@ -84,7 +85,7 @@ pub fn dcm_from_rotvec(rv: &Vector3<f64>) -> Matrix3<f64> {
         // unit axis form: no overflow of θ² for huge inputs, no cancellation in 1 − cos θ;
         // sin θ = 2 sin(θ/2) cos(θ/2) and 1 − cos θ = 2 sin²(θ/2) from one sin_cos
         let ku = k / theta;
-        let (s, c) = (0.5 * theta).sin_cos();
+        let (s, c) = sin_cos(0.5 * theta);
         Matrix3::identity() + ku * (2.0 * s * c) + ku * ku * (2.0 * s * s)
     }
 }

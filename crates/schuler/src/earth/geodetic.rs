@@ -11,6 +11,7 @@
 //!   surface point (at the centre: the north pole, h = −b). Longitude is returned in (−π, π];
 //!   on the polar axis it is 0.
 
+use crate::attitude::sincos::sin_cos;
 use crate::earth::Ellipsoid;
 use crate::error::{check_finite, check_latitude, check_len, check_rows, Result};
 use std::f64::consts::PI;
@@ -43,8 +44,8 @@ impl Ellipsoid {
     }
 
     pub(crate) fn lla_to_ecef_unchecked(&self, p: Geodetic) -> [f64; 3] {
-        let (s, c) = p.lat.sin_cos();
-        let (sl, cl) = p.lon.sin_cos();
+        let (s, c) = sin_cos(p.lat);
+        let (sl, cl) = sin_cos(p.lon);
         let (rho, z) = self.meridian_rz(s, c, p.alt);
         [rho * cl, rho * sl, z]
     }

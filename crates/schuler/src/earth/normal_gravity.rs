@@ -38,6 +38,7 @@
 
 use std::sync::LazyLock;
 
+use crate::attitude::sincos::sin_cos;
 use crate::earth::geodetic::hypot;
 use crate::earth::wgs84::Ellipsoid;
 use crate::error::{check_finite, check_latitude, check_len, check_rows, Error, Result};
@@ -286,7 +287,7 @@ impl NormalGravity {
     pub fn gravity_n_and_potential(&self, lat: f64, h: f64) -> Result<([f64; 3], f64)> {
         check_latitude("lat", lat)?;
         check_finite("alt", &[h])?;
-        let (sl, cl) = lat.sin_cos(); // once: for (R, Z) and for the NED projection
+        let (sl, cl) = sin_cos(lat); // once: for (R, Z) and for the NED projection
         let (r, z) = self.ellipsoid.meridian_rz(sl, cl, h);
         let g = self.gravitation_rz(r, z)?;
         let w2 = self.ellipsoid.omega * self.ellipsoid.omega;
