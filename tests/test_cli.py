@@ -1,6 +1,8 @@
 """The command line: every command has --help, `schuler earth` prints the model at a point and
 refuses out-of-range input naming the flag."""
 
+from pathlib import Path
+
 import pytest
 from click.testing import CliRunner
 
@@ -27,8 +29,9 @@ def test_earth_refuses_latitude_out_of_range() -> None:
     assert "--lat-deg" in result.output
 
 
-def test_demo_runs_and_reports_no_failure() -> None:
-    result = CliRunner().invoke(main, ["demo"], terminal_width=200)
+def test_demo_runs_and_reports_no_failure(tmp_path: Path) -> None:
+    # --quick: the full defaults (2 h Monte Carlo) run in benchmarks/bench_cep.py
+    result = CliRunner().invoke(main, ["demo", "--quick", "--out", str(tmp_path / "demo.html")], terminal_width=200)
     assert result.exit_code == 0, result.output
     assert "FAIL" not in result.output
     assert result.output.count("ok") >= 6

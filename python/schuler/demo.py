@@ -1,11 +1,24 @@
 """``schuler demo``: the main job on built-in defaults.
 
-For now a self-check report of the earth and attitude models: radii, normal gravity and geoid at
-reference latitudes, geodetic/ECEF and attitude round trips on random samples with the accuracy
-each must reach, and a few of the seed chapter's numbers. Later capabilities extend it.
+1. Self-check tables of the earth and attitude models: radii, normal gravity and geoid at
+   reference latitudes, geodetic/ECEF and attitude round trips on random samples with the
+   accuracy each must reach, and a few of the seed chapter's numbers.
+2. Navigation error table of a figure-8 with ideal sensors (issue 3: horizontal, vertical and
+   attitude error at the end of the run).
+3. The performance-standards check of seed §3.8: Monte Carlo of the Table 3.2 presets on a
+   stationary and a figure-8 trajectory (:func:`schuler.performance.standards_check`), CEP(t)
+   and the CEP rate per grade.
+4. Allan deviation of a simulated IMU with the identified noise parameters.
+5. An HTML report (``schuler-demo.html`` by default) with the tables and plots.
 """
 
 from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 from rich.console import Console
@@ -84,11 +97,226 @@ def _seed_numbers_table() -> Table:
     return table
 
 
-def run_demo(*, seed: int = 1, n: int = 200_000, console: Console | None = None) -> None:
-    """Runs the self-check and prints its report. Exits normally; failures are marked FAIL."""
+@dataclass(frozen=True)
+class DemoConfig:
+    """Sizes of the demo. :meth:`full` is the default (about 1-2 min on 2 cores);
+    :meth:`quick` is for tests (a few seconds)."""
+
+    mc_runs: int = 20
+    mc_duration: float = 7200.0
+    nav_duration: float = 3600.0
+    nav_rate_hz: float = 100.0
+    allan_duration: float = 7200.0
+    allan_rate_hz: float = 100.0
+    allan_preset: str = "navigation-rlg"
+
+    @classmethod
+    def full(cls) -> DemoConfig:
+        return cls()
+
+    @classmethod
+    def quick(cls) -> DemoConfig:
+        return cls(mc_runs=4, mc_duration=1200.0, nav_duration=300.0, allan_duration=600.0)
+
+
+def _figure8_ideal(cfg: DemoConfig) -> tuple[Table, dict[str, Any]]:
+    """Figure-8 with ideal sensors (the default trajectory of the standards check) at
+    ``cfg.nav_rate_hz``: errors at the end of the run and the ground track."""
+    from schuler import strapdown
+    from schuler import trajectory as tr
+    from schuler.performance import default_trajectories, horizontal_errors
+
+    traj = default_trajectories()["figure-8"].trajectory
+    t0 = time.perf_counter()
+    d = tr.generate(traj, rate_hz=cfg.nav_rate_hz, duration=cfg.nav_duration)
+    sol = strapdown.integrate(d.dt, d.theta_b, d.dv_b, lat=float(d.lat[0]), lon=float(d.lon[0]), alt=float(d.alt[0]),
+                              v_n=d.v_n[0], q_nb=d.q_nb[0], altimeter=d.alt[1:])  # fmt: skip
+    wall = time.perf_counter() - t0
+    e = horizontal_errors(sol.lat, sol.lon, sol.alt, d.lat, d.lon, d.alt)
+    h = np.hypot(e[:, 0], e[:, 1])
+    dq = attitude.quat_multiply(attitude.quat_conjugate(d.q_nb), sol.q_nb)
+    att = np.linalg.norm(attitude.rotvec_from_quat(dq), axis=-1)
+    dv = np.linalg.norm(sol.v_n - d.v_n, axis=-1)
+    table = Table(title=f"Figure-8 with ideal sensors: {cfg.nav_duration / 3600:.3g} h at {cfg.nav_rate_hz:g} Hz, NED, two-sample coning/sculling, perfect altimeter")
+    for col in ("quantity", "at end", "max over run", "required (issue 3)", ""):
+        table.add_column(col)
+    rows = [
+        ("horizontal position error, m", h[-1], h.max(), 0.01),
+        ("vertical position error (up), m", sol.alt[-1] - d.alt[-1], float(np.max(np.abs(sol.alt - d.alt))), None),
+        ("velocity error, m/s", dv[-1], dv.max(), None),
+        ("attitude error (rotation angle), rad", att[-1], att.max(), 2e-9),
+    ]
+    for name, end, mx, req in rows:
+        status = "" if req is None or cfg.nav_duration != 3600.0 else _status(mx <= req)
+        table.add_row(name, f"{end:+.3e}" if "vertical" in name else f"{end:.3e}", f"{mx:.3e}",
+                      "" if req is None else f"{req:g} (1 h, 100 Hz)", status)  # fmt: skip
+    ned = earth.lla_to_ned(d.lat, d.lon, d.alt, lat0=float(d.lat[0]), lon0=float(d.lon[0]), alt0=float(d.alt[0]))
+    info = {"north": ned[:, 0], "east": ned[:, 1], "wall_s": wall, "n": len(d), "h_end": h[-1], "att_end": att[-1],
+            "v_end": dv[-1], "alt_end": sol.alt[-1] - d.alt[-1], "rows": rows}  # fmt: skip
+    return table, info
+
+
+def allan_axis(rate: Any, dt: float, *, kind: str) -> dict[str, Any]:
+    """ADEV of one axis of rate samples (rad/s or m/s^2) at interval ``dt`` s, 1-sigma
+    confidence bars, and the identified noise parameters (:func:`schuler.allan.identify`)."""
+    from schuler import allan as al
+
+    taus, dev = al.adev(rate, dt)
+    lo, hi, edf = al.confidence_interval(taus, dev, dt=dt, n_phase=len(rate) + 1)
+    params = al.identify(taus, dev, kind=kind, edf=edf)  # type: ignore[arg-type]
+    return {"taus": taus, "adev": dev, "lo": lo, "hi": hi, "params": params}
+
+
+def _allan_of_simulated_imu(cfg: DemoConfig) -> dict[str, Any]:
+    """Simulated stationary IMU (preset ``cfg.allan_preset``): ADEV of gyro x and accel x."""
+    from schuler import imu
+    from schuler import trajectory as tr
+
+    d = tr.generate(tr.stationary(lat=math.radians(45.0)), rate_hz=cfg.allan_rate_hz, duration=cfg.allan_duration)
+    out = imu.simulate(d.theta_b, d.dv_b, d.dt, model=cfg.allan_preset, seed=1)
+    spec = imu.presets[cfg.allan_preset]
+    return {
+        "gyro": allan_axis(out.gyro[:, 0] / d.dt, d.dt, kind="gyro"),
+        "accel": allan_axis(out.accel[:, 0] / d.dt, d.dt, kind="accel"),
+        "spec": spec,
+        "dt": d.dt,
+        "n": len(d),
+    }
+
+
+def _mc_table(results: list[Any], *, standard: bool) -> Table:
+    r0 = results[0]
+    table = Table(title=f"Free-inertial CEP rates (seed §3.8, Table 3.2): {len(r0.seeds)} runs x {r0.duration / 3600:.3g} h, perfect altimeter")
+    for col in ("trajectory", "preset", "CEP end m", "rate nmi/h", "w/ offset", "grade", "Table 3.2"):
+        table.add_column(col, justify="right")
+    for r in results:
+        expected = r.model.split("-")[-1] if r.model.startswith("table3.2-") else ""
+        if not expected:
+            mark = ""
+        elif not standard:
+            mark = f"{expected} (2 h runs only)"
+        elif r.trajectory == "stationary":
+            mark = _status(r.grade == expected)
+        else:
+            mark = f"{expected} (see note)"
+        table.add_row(r.trajectory, r.model.removeprefix("table3.2-"), f"{r.cep[-1]:.4g}", f"{r.fit.rate_nmi_h:.3g}",
+                      f"{r.fit_offset.rate_nmi_h:.3g}", r.grade, mark)  # fmt: skip
+    return table
+
+
+def _allan_table(al: dict[str, Any]) -> Table:
+    table = Table(title=f"Allan-variance identification of a simulated {al['spec'].preset} IMU (x axes, {al['n'] * al['dt'] / 3600:.3g} h at {1 / al['dt']:g} Hz)")
+    for col in ("sensor", "parameter", "identified", "unit", "preset value"):
+        table.add_column(col)
+    g, a = al["spec"].gyro, al["spec"].accel
+    preset_val = {
+        "gyro": {"angle random walk N": g.arw_deg_rt_h, "bias instability B": g.bias_instability_dph, "rate random walk K": g.bias_rw_dph_rt_h},
+        "accel": {"velocity random walk N": a.vrw_m_s_rt_h, "bias instability B": a.bias_instability_ug},
+    }
+    for kind in ("gyro", "accel"):
+        for name, value, unit in al[kind]["params"].quoted():
+            pv = preset_val[kind].get(name)
+            table.add_row(kind, name, f"{value:.4g}", unit, "" if pv is None else f"{pv:.4g}")
+    return table
+
+
+def _write_report(path: Path, *, nav: dict[str, Any], results: list[Any], al: dict[str, Any], cfg: DemoConfig, times: dict[str, float]) -> Path:
+    from schuler.report import plots
+    from schuler.report.html import Report
+
+    rep = Report("schuler demo — free-inertial performance of the Table 3.2 grades")
+    rep.paragraph(
+        "Built-in defaults. Monte Carlo of free-inertial navigation (NED, two-sample coning/sculling, vertical channel held by a "
+        f"perfect altimeter = truth height) for the Table 3.2 presets: {cfg.mc_runs} seeded runs of {cfg.mc_duration / 3600:.3g} h "
+        "on a stationary trajectory (10 Hz) and a figure-8 (50 Hz). CEP = sample median of the horizontal error radii across runs "
+        "(seed §3.8.2); CEP rate = least-squares slope of CEP(t) through the origin; grade = nearest Table 3.2 decade "
+        "(boundaries 0.316 and 3.16 nmi/h). 1 nmi = 1852 m.", css="note")
+    rep.heading("Trajectory")
+    rep.figure(plots.ground_track(nav["north"], nav["east"], title=f"Figure-8 ground track (first {cfg.nav_duration / 3600:.3g} h)"),
+               "Figure-8 at 45° N, 100 m/s, 1 km, 6 deg/s turns: ground track relative to the start.")  # fmt: skip
+    rep.heading("Navigation errors with ideal sensors (figure-8)")
+    rep.table(["quantity", "at end", "max over run"], [(n, f"{e:.3e}", f"{m:.3e}") for n, e, m, _ in nav["rows"]],
+              caption=f"{cfg.nav_duration / 3600:.3g} h at {cfg.nav_rate_hz:g} Hz")  # fmt: skip
+    rep.heading("CEP rates per grade")
+    rows = [(r.trajectory, r.model, str(len(r.seeds)), f"{r.cep[-1]:.4g}", f"{r.fit.rate_nmi_h:.4g}", f"{r.fit_offset.rate_nmi_h:.4g}", r.grade)
+            for r in results]  # fmt: skip
+    rep.table(["trajectory", "IMU preset", "runs", "CEP at end [m]", "CEP rate [nmi/h]", "with offset [nmi/h]", "grade"], rows)
+    rep.figure(plots.cep_rate_bars(results), "CEP rate per preset and trajectory against the Table 3.2 decades.")
+    for tname in dict.fromkeys(r.trajectory for r in results):
+        sub = [r for r in results if r.trajectory == tname]
+        rep.figure(plots.error_growth(sub, title=f"Horizontal error growth, {tname}"),
+                   f"{tname}: each run (thin), CEP(t) across runs (thick), CEP-rate fit (dashed).")  # fmt: skip
+    rep.paragraph(
+        "The Table 3.2 presets hold turn-on biases only (gyro 1e-3/1e-2/1e-1 deg/h, accelerometer 1e-7/1e-6/1e-5 g per axis). "
+        "At rest they land in their decades; on the figure-8 the body-fixed horizontal biases are turned through ±270° of heading "
+        "and largely cancel in the navigation frame (the carouseling effect), so the same sensors do about ten times better.",
+        css="note")  # fmt: skip
+    rep.heading(f"Allan deviation of a simulated IMU ({al['spec'].preset})")
+    for kind, units in (("gyro", "rad/s"), ("accel", "m/s^2")):
+        a = al[kind]
+        rep.figure(plots.allan(a["taus"], a["adev"], lo=a["lo"], hi=a["hi"], params=a["params"], units=units,
+                               title=f"{al['spec'].preset} {kind} x, stationary, {al['n'] * al['dt'] / 3600:.3g} h at {1 / al['dt']:g} Hz"),
+                   f"{kind}: overlapping ADEV with 1σ bars, fitted asymptotes and identified parameters.")  # fmt: skip
+        rep.table(["parameter", "value", "unit"], [(n, f"{v:.4g}", u) for n, v, u in a["params"].quoted()])
+    rep.heading("Run time")
+    rep.table(["step", "wall time [s]"], [(k, f"{v:.1f}") for k, v in times.items()])
+    return rep.write(path)
+
+
+def run_demo(
+    *,
+    seed: int = 1,
+    n: int = 200_000,
+    console: Console | None = None,
+    out: str | Path | None = "schuler-demo.html",
+    config: DemoConfig | None = None,
+    scheduler: str = "processes",
+) -> Path | None:
+    """Runs the demo: self-check tables, the figure-8 navigation table, the Table 3.2 Monte
+    Carlo with a progress bar, the Allan identification, and writes the HTML report to ``out``
+    (None: no report, and no Monte Carlo or Allan step). Returns the report path."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from schuler import performance as perf
+
     console = console or Console()
-    console.rule(f"[bold]schuler demo[/bold] — self-check of the earth and attitude models")
+    cfg = config or DemoConfig.full()
+    times: dict[str, float] = {}
+    t_all = time.perf_counter()
+    console.rule("[bold]schuler demo[/bold] — self-check of the earth and attitude models")
     rng = np.random.default_rng(seed)
     console.print(_earth_table())
     console.print(_round_trip_table(rng, n))
     console.print(_seed_numbers_table())
+    times["self-check tables"] = time.perf_counter() - t_all
+
+    t0 = time.perf_counter()
+    nav_table, nav = _figure8_ideal(cfg)
+    console.print(nav_table)
+    times["figure-8, ideal sensors"] = time.perf_counter() - t0
+    if out is None:
+        return None
+
+    console.rule("[bold]Performance standards (seed §3.8)[/bold]")
+    trajs = perf.default_trajectories()
+    total = cfg.mc_runs * len(trajs) * len(perf.TABLE_3_2_PRESETS)
+    t0 = time.perf_counter()
+    columns = (TextColumn("Monte Carlo"), BarColumn(), MofNCompleteColumn(), TextColumn("runs"), TimeElapsedColumn())
+    with Progress(*columns, console=console, transient=False) as prog:
+        task = prog.add_task("mc", total=total)
+        results = perf.standards_check(runs=cfg.mc_runs, duration=cfg.mc_duration, trajectories=trajs, scheduler=scheduler,
+                                       progress=lambda k: prog.advance(task, k))  # fmt: skip
+    times["Monte Carlo"] = time.perf_counter() - t0
+    console.print(_mc_table(results, standard=cfg.mc_duration >= 7200.0))
+    console.print("[dim]Figure-8: turning through ±270° averages the body-fixed turn-on biases (carouseling), one decade better than at rest.[/dim]")
+
+    t0 = time.perf_counter()
+    al = _allan_of_simulated_imu(cfg)
+    console.print(_allan_table(al))
+    times["Allan deviation"] = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    times["total"] = time.perf_counter() - t_all
+    path = _write_report(Path(out), nav=nav, results=results, al=al, cfg=cfg, times=times)
+    console.print(f"wrote [bold]{path}[/bold] ({path.stat().st_size / 1e6:.2f} MB) in {time.perf_counter() - t_all:.1f} s total")
+    return path
