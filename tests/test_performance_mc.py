@@ -70,8 +70,11 @@ def test_chosen_sample_rates_make_the_algorithm_error_negligible(stationary: dic
     # Ideal sensors at the Monte Carlo rates: the 2 h error is < 1 % of the best grade's CEP.
     for name in ("stationary", "figure-8"):
         ideal = perf.monte_carlo(TRAJ[name], model="ideal", runs=1, duration=T_FULL, scheduler="serial")
-        high = stationary["high"].cep[-1] if name == "stationary" else 20.0  # figure-8 high CEP(2 h) is ~30 m
-        assert ideal.radii.max() < 0.01 * high, (name, ideal.radii.max())
+        if name == "stationary":
+            high = stationary["high"].cep[-1]
+        else:
+            high = perf.monte_carlo(TRAJ[name], model="table3.2-high", runs=6, duration=T_FULL, scheduler="threads").cep[-1]
+        assert ideal.radii.max() < 0.01 * high, (name, ideal.radii.max(), high)
 
 
 def test_figure8_heading_changes_average_the_body_fixed_biases(stationary: dict[str, perf.MonteCarloResult]) -> None:
@@ -81,7 +84,7 @@ def test_figure8_heading_changes_average_the_body_fixed_biases(stationary: dict[
     res = {g: perf.monte_carlo(TRAJ["figure-8"], model=p, runs=6, duration=1800.0, scheduler="threads") for g, p in perf.TABLE_3_2_PRESETS.items()}
     for g, r in res.items():
         assert r.fit.rate_m_s < 0.5 * stationary[g].fit.rate_m_s, (g, r.fit.rate_nmi_h, stationary[g].fit.rate_nmi_h)
-    # medium vs low: both far above the algorithm error (~cm at 50 Hz, which does not scale
+    # medium vs low: both far above the algorithm error (~0.1 m at 20 Hz, which does not scale
     # with the biases and shifts the high/medium ratio by ~0.3 %)
     assert res["low"].fit.rate_m_s / res["medium"].fit.rate_m_s == pytest.approx(10.0, rel=2e-3)
 

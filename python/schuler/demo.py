@@ -134,7 +134,13 @@ def _figure8_ideal(cfg: DemoConfig) -> tuple[Table, dict[str, Any]]:
     wall = time.perf_counter() - t0
     e = horizontal_errors(sol.lat, sol.lon, sol.alt, d.lat, d.lon, d.alt)
     h = np.hypot(e[:, 0], e[:, 1])
-    dq = attitude.quat_multiply(attitude.quat_conjugate(d.q_nb), sol.q_nb)
+    # attitude error against the earth frame, q_eb = q_en (x) q_nb, so that the NED frames of
+    # the true and the computed positions (apart by ~error/R) do not count as attitude error
+    def q_eb(lat: Any, lon: Any, q_nb: Any) -> Any:
+        q_en = attitude.quat_from_dcm(np.swapaxes(earth.dcm_ecef_to_ned(lat, lon), -1, -2))
+        return attitude.quat_multiply(q_en, q_nb)
+
+    dq = attitude.quat_multiply(attitude.quat_conjugate(q_eb(d.lat, d.lon, d.q_nb)), q_eb(sol.lat, sol.lon, sol.q_nb))
     att = np.linalg.norm(attitude.rotvec_from_quat(dq), axis=-1)
     dv = np.linalg.norm(sol.v_n - d.v_n, axis=-1)
     table = Table(title=f"Figure-8 with ideal sensors: {cfg.nav_duration / 3600:.3g} h at {cfg.nav_rate_hz:g} Hz, NED, two-sample coning/sculling, perfect altimeter")
@@ -144,7 +150,7 @@ def _figure8_ideal(cfg: DemoConfig) -> tuple[Table, dict[str, Any]]:
         ("horizontal position error, m", h[-1], h.max(), 0.01),
         ("vertical position error (up), m", sol.alt[-1] - d.alt[-1], float(np.max(np.abs(sol.alt - d.alt))), None),
         ("velocity error, m/s", dv[-1], dv.max(), None),
-        ("attitude error (rotation angle), rad", att[-1], att.max(), 2e-9),
+        ("attitude error (body vs earth frame), rad", att[-1], att.max(), 2e-9),
     ]
     for name, end, mx, req in rows:
         status = "" if req is None or cfg.nav_duration != 3600.0 else _status(mx <= req)
@@ -228,12 +234,12 @@ def _write_report(path: Path, *, nav: dict[str, Any], results: list[Any], al: di
     rep.paragraph(
         "Built-in defaults. Monte Carlo of free-inertial navigation (NED, two-sample coning/sculling, vertical channel held by a "
         f"perfect altimeter = truth height) for the Table 3.2 presets: {cfg.mc_runs} seeded runs of {cfg.mc_duration / 3600:.3g} h "
-        "on a stationary trajectory (10 Hz) and a figure-8 (50 Hz). CEP = sample median of the horizontal error radii across runs "
+        "on a stationary trajectory (10 Hz) and a figure-8 (20 Hz). CEP = sample median of the horizontal error radii across runs "
         "(seed §3.8.2); CEP rate = least-squares slope of CEP(t) through the origin; grade = nearest Table 3.2 decade "
         "(boundaries 0.316 and 3.16 nmi/h). 1 nmi = 1852 m.", css="note")
     rep.heading("Trajectory")
     rep.figure(plots.ground_track(nav["north"], nav["east"], title=f"Figure-8 ground track (first {cfg.nav_duration / 3600:.3g} h)"),
-               "Figure-8 at 45° N, 100 m/s, 1 km, 6 deg/s turns: ground track relative to the start.")  # fmt: skip
+               "Figure-8 at 45° N, 100 m/s, 1 km, 3 deg/s turns rolled in over 10 s: ground track relative to the start.")  # fmt: skip
     rep.heading("Navigation errors with ideal sensors (figure-8)")
     rep.table(["quantity", "at end", "max over run"], [(n, f"{e:.3e}", f"{m:.3e}") for n, e, m, _ in nav["rows"]],
               caption=f"{cfg.nav_duration / 3600:.3g} h at {cfg.nav_rate_hz:g} Hz")  # fmt: skip

@@ -193,13 +193,13 @@ def default_trajectories() -> dict[str, McTrajectory]:
     """The two trajectories of the standards check, at 45° N.
 
     - "stationary": at rest, level, heading north, at 10 Hz;
-    - "figure-8": 100 m/s at 1 km, 6 deg/s turns rolled in over 5 s, heading 30° (the shipped
-      ``figure8.toml`` geometry), laps repeated past 2 h, at 50 Hz.
+    - "figure-8": 100 m/s at 1 km, heading 30°, 3 deg/s turns rolled in over 10 s (the
+      manoeuvring case of the strapdown tests), laps repeated past 2 h, at 20 Hz.
 
     The rates are the lowest that keep the algorithm error negligible against the best grade:
     with ideal sensors the 2 h horizontal error is 8e-5 m (stationary, 10 Hz) and 0.11 m
-    (figure-8, 50 Hz; 3.4 m at 20 Hz, 50 m at 10 Hz), against a high-grade CEP after 2 h of
-    about 330 m and 30 m (see ``docs/performance_standards.md``)."""
+    (figure-8, 20 Hz; 1.1 m at 10 Hz, 0.012 m at 50 Hz), below 1 % of the high-grade CEP
+    after 2 h (about 330 m and 30 m; see ``docs/performance_standards.md``)."""
     from schuler import trajectory as tr
 
     lat = math.radians(45.0)
@@ -208,8 +208,8 @@ def default_trajectories() -> dict[str, McTrajectory]:
         "figure-8": McTrajectory(
             "figure-8",
             tr.figure8(lat=lat, lon=math.radians(7.0), alt=1000.0, speed=100.0, heading=math.radians(30.0),
-                       turn_rate=math.radians(6.0), transition=5.0, laps=90),
-            50.0,
+                       turn_rate=math.radians(3.0), transition=10.0, laps=30),
+            20.0,
         ),
     }  # fmt: skip
 
@@ -249,7 +249,7 @@ def _truth(traj: Any, rate_hz: float, duration: float) -> Any:
 
     key = (traj, float(rate_hz), float(duration))
     if key not in _TRUTH_CACHE:
-        _TRUTH_CACHE.clear()  # keep one record per process (2 h at 50 Hz is ~100 MB)
+        _TRUTH_CACHE.clear()  # keep one record per process (2 h at 20 Hz is ~40 MB)
         _TRUTH_CACHE[key] = tr.generate(traj, rate_hz=rate_hz, duration=duration)
     return _TRUTH_CACHE[key]
 
