@@ -68,7 +68,7 @@ pub struct NormalGravity {
 static WGS84_NORMAL_GRAVITY: LazyLock<NormalGravity> =
     LazyLock::new(|| NormalGravity::new(Ellipsoid::WGS84).expect("WGS84 constants are valid"));
 
-/// Most terms [`alternating_series`] sums (s < 0.1 needs at most ~18).
+/// Length of the coefficient tables (more than the 18 terms [`alternating_series`] uses).
 const SERIES_TERMS: usize = 40;
 
 /// The coefficients `c(k)`, k = 1..=40, of the q series, `2k / ((2k+1)(2k+3))`, and of the q'
@@ -109,26 +109,28 @@ fn qp_scaled(s: f64) -> f64 {
     }
 }
 
-/// `Σ_{k≥1} (−1)^(k+1) c(k) s^(k−1)` for `0 ≤ s < 0.1` (`coeffs[k − 1] = c(k)`), summed until
-/// the terms stop mattering.
+/// `Σ_{k≥1} (−1)^(k+1) c(k) s^(k−1)` for `0 ≤ s < 0.1` (`coeffs[k − 1] = c(k)`) by Horner's
+/// rule over a fixed number of terms: the first omitted term is below `s^m c(m+1)`, < 1e-18 of
+/// the sum (`c(k) ≤ c(1)`) with m = 9 terms for `s < 0.0081` (every point above −1 km on
+/// WGS84: s = e'² = 0.0067 on the surface, smaller above) and m = 18 up to 0.1. No per-term
+/// test or branch: 9 multiply-adds instead of a loop that checked convergence term by term.
 fn alternating_series(s: f64, coeffs: &[f64; SERIES_TERMS]) -> f64 {
-    let mut sum = 0.0;
-    let mut power = 1.0; // (−s)^(k−1)
-    for &c in coeffs {
-        let term = c * power;
-        sum += term;
-        if term.abs() <= 1e-18 * sum.abs() {
-            break;
-        }
-        power *= -s;
+    let m = if s < 0.0081 { 9 } else { 18 };
+    let mut acc = coeffs[m - 1];
+    for &c in coeffs[..m - 1].iter().rev() {
+        acc = c - s * acc;
     }
-    sum
+    acc
 }
 
-/// Gravitational part of the normal field at one meridian-plane point.
+/// Gravitational part of the normal field at one meridian-plane point. The potential is
+/// finished only on request ([`NormalGravity::potential`]): its `atan` is a fifth of the cost
+/// of a point and the acceleration alone does not need it.
 struct Gravitation {
-    /// Gravitational potential V0, m²/s².
-    v0: f64,
+    /// Ellipsoidal coordinate u, m.
+    u: f64,
+    /// The rotational-flattening part of V0, `½ ω²a² (q/q0)(sin²β − 1/3)`, m²/s².
+    v0_flattening: f64,
     /// Component along the outward direction away from the axis (R), m/s².
     g_r: f64,
     /// Component along the rotation axis (Z, north), m/s².
@@ -267,7 +269,7 @@ impl NormalGravity {
         let qp_term = self.aomega2 * self.b * bu * bu * qp_scaled(s) / self.qs0;
         let ang = 0.5 * (sb * sb - 1.0 / 3.0);
         let gm = self.ellipsoid.gm;
-        let v0 = gm * atan_over(e, u) + self.aomega2 * q_ratio * ang;
+        let v0_flattening = self.aomega2 * q_ratio * ang;
         // Components along the unit vectors e_u and e_β (H&M Eq. 2-88 without the centrifugal
         // terms): γ_u = (1/w) ∂V0/∂u, γ_β = (1/(w√(u²+E²))) ∂V0/∂β.
         let g_u = -invw / ue2 * (gm + qp_term * ang);
@@ -275,16 +277,30 @@ impl NormalGravity {
         // e_u = (1/w)((u/√(u²+E²)) cos β, sin β), e_β = (1/w)(−sin β, (u/√(u²+E²)) cos β).
         let t = u / ue;
         Ok(Gravitation {
-            v0,
+            u,
+            v0_flattening,
             g_r: invw * (t * cb * g_u - sb * g_b),
             g_z: invw * (sb * g_u + t * cb * g_b),
         })
+    }
+
+    /// Gravitational potential V0 (m²/s², positive) of the point `g` was evaluated at:
+    /// `GM atan(E/u)/E` plus the flattening term.
+    fn potential(&self, g: &Gravitation) -> f64 {
+        self.ellipsoid.gm * atan_over(self.lin_ecc, g.u) + g.v0_flattening
     }
 
     /// Normal gravity `g_n = [north, east, down]` (m/s², down positive, east always 0) and the
     /// normal potential U (m²/s², positive) at geodetic latitude `lat` (rad) and ellipsoidal
     /// height `h` (m). Includes the centrifugal acceleration of the earth's rotation.
     pub fn gravity_n_and_potential(&self, lat: f64, h: f64) -> Result<([f64; 3], f64)> {
+        let (g_n, g, r) = self.gravity_n_parts(lat, h)?;
+        let w2 = self.ellipsoid.omega * self.ellipsoid.omega;
+        Ok((g_n, self.potential(&g) + 0.5 * w2 * r * r))
+    }
+
+    /// `g_n`, the gravitational parts and R (m) at (`lat`, `h`), after checking both.
+    fn gravity_n_parts(&self, lat: f64, h: f64) -> Result<([f64; 3], Gravitation, f64)> {
         check_latitude("lat", lat)?;
         check_finite("alt", &[h])?;
         let (sl, cl) = sin_cos(lat); // once: for (R, Z) and for the NED projection
@@ -295,7 +311,7 @@ impl NormalGravity {
         // NED at geodetic latitude: north = (−sin φ, cos φ), up = (cos φ, sin φ) in (R, Z).
         let north = -sl * gr + cl * g.g_z;
         let down = -(cl * gr + sl * g.g_z);
-        Ok(([north, 0.0, down], g.v0 + 0.5 * w2 * r * r))
+        Ok(([north, 0.0, down], g, r))
     }
 
     /// Normal gravity `g_n = [north, east, down]` in NED, m/s², down positive (≈ +9.8), at
@@ -303,23 +319,29 @@ impl NormalGravity {
     /// ellipsoid **plus** centrifugal acceleration. Exact (closed form) at any height; see the
     /// module docs for the sign of the north component.
     pub fn gravity_n(&self, lat: f64, h: f64) -> Result<[f64; 3]> {
-        Ok(self.gravity_n_and_potential(lat, h)?.0)
+        Ok(self.gravity_n_parts(lat, h)?.0)
     }
 
     /// Normal gravitation (mass only, **no** centrifugal) in ECEF at `r_e` (m), m/s²,
     /// and the gravitational potential V0, m²/s² (positive convention).
     pub fn gravitation_e_and_potential(&self, r_e: &[f64; 3]) -> Result<([f64; 3], f64)> {
+        let (g_e, g) = self.gravitation_e_parts(r_e)?;
+        Ok((g_e, self.potential(&g)))
+    }
+
+    /// Gravitation in ECEF and its parts at `r_e` (m), after checking it.
+    fn gravitation_e_parts(&self, r_e: &[f64; 3]) -> Result<([f64; 3], Gravitation)> {
         check_finite("r_e", r_e)?;
         let r = hypot(r_e[0], r_e[1]);
         let g = self.gravitation_rz(r, r_e[2])?;
         let (cl, sl) = if r > 0.0 { (r_e[0] / r, r_e[1] / r) } else { (1.0, 0.0) };
-        Ok(([g.g_r * cl, g.g_r * sl, g.g_z], g.v0))
+        Ok(([g.g_r * cl, g.g_r * sl, g.g_z], g))
     }
 
     /// Normal gravitation (mass only, **no** centrifugal) in ECEF at `r_e` (m), m/s²: the
     /// exact gravitation of the WGS84 level ellipsoid, for ECEF/ECI mechanizations.
     pub fn gravitation_e(&self, r_e: &[f64; 3]) -> Result<[f64; 3]> {
-        Ok(self.gravitation_e_and_potential(r_e)?.0)
+        Ok(self.gravitation_e_parts(r_e)?.0)
     }
 
     /// Normal gravity in ECEF at `r_e` (m), m/s²: normal gravitation **plus** the centrifugal
