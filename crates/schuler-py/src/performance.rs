@@ -19,18 +19,25 @@ fn performance_cep(py: Python<'_>, radii: PyReadonlyArray1<'_, f64>) -> PyResult
 
 /// CEP(t) (n_times,) m: the median over runs of radii (n_runs, n_times) m.
 #[pyfunction]
-fn performance_cep_over_time<'py>(py: Python<'py>, radii: PyReadonlyArray2<'py, f64>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+fn performance_cep_over_time<'py>(
+    py: Python<'py>,
+    radii: PyReadonlyArray2<'py, f64>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let shape = radii.shape();
     let (n_runs, n_times) = (shape[0], shape[1]);
     let r = slice2("radii", &radii, n_times)?;
     let mut out = vec![0.0; n_times];
-    py.detach(|| perf::cep_over_time(r, n_runs, &mut out)).map_err(to_py_err)?;
+    py.detach(|| perf::cep_over_time(r, n_runs, &mut out))
+        .map_err(to_py_err)?;
     Ok(vec_to_py(py, out))
 }
 
 /// Gaussian-approximation CEP of errors (n, 2) [north, east] m: (sigma_major, sigma_minor, cep), m.
 #[pyfunction]
-fn performance_cep_gaussian(py: Python<'_>, errors_ne: PyReadonlyArray2<'_, f64>) -> PyResult<(f64, f64, f64)> {
+fn performance_cep_gaussian(
+    py: Python<'_>,
+    errors_ne: PyReadonlyArray2<'_, f64>,
+) -> PyResult<(f64, f64, f64)> {
     let e = slice2("errors_ne", &errors_ne, 2)?;
     let g = py.detach(|| perf::cep_gaussian(e)).map_err(to_py_err)?;
     Ok((g.sigma_major, g.sigma_minor, g.cep))
@@ -52,18 +59,28 @@ fn performance_horizontal_errors<'py>(
     let a = slice2("lla", &lla, 3)?;
     let b = slice2("lla_true", &lla_true, 3)?;
     let mut out = vec![0.0; 2 * (a.len() / 3)];
-    py.detach(|| perf::horizontal_errors(&Ellipsoid::WGS84, a, b, &mut out)).map_err(to_py_err)?;
+    py.detach(|| perf::horizontal_errors(&Ellipsoid::WGS84, a, b, &mut out))
+        .map_err(to_py_err)?;
     rows_to_py(py, out, 2)
 }
 
 /// Least-squares CEP rate of cep (n,) m at t (n,) s: (rate m/s, offset m, rms residual m).
 /// fit: "origin" (through the origin at t[0]) or "offset".
 #[pyfunction]
-fn performance_cep_rate(py: Python<'_>, t: PyReadonlyArray1<'_, f64>, cep: PyReadonlyArray1<'_, f64>, fit: &str) -> PyResult<(f64, f64, f64)> {
+fn performance_cep_rate(
+    py: Python<'_>,
+    t: PyReadonlyArray1<'_, f64>,
+    cep: PyReadonlyArray1<'_, f64>,
+    fit: &str,
+) -> PyResult<(f64, f64, f64)> {
     let fit = match fit {
         "origin" => RateFit::ThroughOrigin,
         "offset" => RateFit::WithOffset,
-        _ => return Err(PyValueError::new_err(format!("`fit` must be \"origin\" or \"offset\", got {fit:?}"))),
+        _ => {
+            return Err(PyValueError::new_err(format!(
+                "`fit` must be \"origin\" or \"offset\", got {fit:?}"
+            )))
+        }
     };
     let (t, c) = (slice1("t", &t)?, slice1("cep", &cep)?);
     let r = py.detach(|| perf::cep_rate(t, c, fit)).map_err(to_py_err)?;
@@ -78,7 +95,11 @@ fn performance_classify(kind: &str, value: f64) -> PyResult<&'static str> {
         "cep_rate" => perf::classify_cep_rate(value),
         "gyro_bias" => perf::classify_gyro_bias(value),
         "accel_bias" => perf::classify_accel_bias(value),
-        _ => return Err(PyValueError::new_err(format!("`kind` must be \"cep_rate\", \"gyro_bias\" or \"accel_bias\", got {kind:?}"))),
+        _ => {
+            return Err(PyValueError::new_err(format!(
+                "`kind` must be \"cep_rate\", \"gyro_bias\" or \"accel_bias\", got {kind:?}"
+            )))
+        }
     };
     g.map(perf::Grade::name).map_err(to_py_err)
 }

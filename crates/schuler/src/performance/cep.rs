@@ -13,7 +13,11 @@ pub const CEP_ISOTROPIC_FACTOR: f64 = 1.177_410_022_515_474_7;
 /// Refuses an empty set (CEP of nothing is undefined).
 fn check_nonempty(arg: &'static str, n: usize) -> Result<()> {
     if n == 0 {
-        return Err(Error::Shape { arg, expected: "at least one value".into(), got: "none".into() });
+        return Err(Error::Shape {
+            arg,
+            expected: "at least one value".into(),
+            got: "none".into(),
+        });
     }
     Ok(())
 }
@@ -22,7 +26,10 @@ fn check_nonempty(arg: &'static str, n: usize) -> Result<()> {
 fn check_radii(arg: &'static str, radii: &[f64]) -> Result<()> {
     check_finite(arg, radii)?;
     match radii.iter().position(|r| r.is_sign_negative() && *r != 0.0) {
-        Some(i) => Err(Error::OutOfRange { arg, message: format!("radii must be >= 0 m, got {} at index {i}", radii[i]) }),
+        Some(i) => Err(Error::OutOfRange {
+            arg,
+            message: format!("radii must be >= 0 m, got {} at index {i}", radii[i]),
+        }),
         None => Ok(()),
     }
 }
@@ -38,7 +45,10 @@ fn median_in_place(values: &mut [f64]) -> f64 {
         return upper;
     }
     // The largest of the lower half is the other middle value.
-    let lower = values[..mid].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let lower = values[..mid]
+        .iter()
+        .copied()
+        .fold(f64::NEG_INFINITY, f64::max);
     0.5 * (lower + upper)
 }
 
@@ -78,7 +88,10 @@ pub fn cep_over_time(radii: &[f64], n_runs: usize, out: &mut [f64]) -> Result<()
 pub fn cep_isotropic(sigma: f64) -> Result<f64> {
     check_finite("sigma", &[sigma])?;
     if sigma < 0.0 {
-        return Err(Error::OutOfRange { arg: "sigma", message: format!("must be >= 0 m, got {sigma}") });
+        return Err(Error::OutOfRange {
+            arg: "sigma",
+            message: format!("must be >= 0 m, got {sigma}"),
+        });
     }
     Ok(CEP_ISOTROPIC_FACTOR * sigma)
 }
@@ -117,7 +130,11 @@ pub fn cep_gaussian(errors_ne: &[f64]) -> Result<GaussianCep> {
     let r = (0.5 * (a - c)).hypot(b);
     let sigma_major = (m + r).max(0.0).sqrt();
     let sigma_minor = (m - r).max(0.0).sqrt();
-    Ok(GaussianCep { sigma_major, sigma_minor, cep: 0.5 * CEP_ISOTROPIC_FACTOR * (sigma_major + sigma_minor) })
+    Ok(GaussianCep {
+        sigma_major,
+        sigma_minor,
+        cep: 0.5 * CEP_ISOTROPIC_FACTOR * (sigma_major + sigma_minor),
+    })
 }
 
 /// Horizontal errors of estimated geodetic positions against the truth: for each row,
@@ -127,13 +144,30 @@ pub fn cep_gaussian(errors_ne: &[f64]) -> Result<GaussianCep> {
 /// `lla` and `lla_true`: n rows of [lat (rad), lon (rad), alt (m)] on `ellipsoid`;
 /// `out`: n rows of [north, east], m. Exact (no small-angle approximation), so the radius
 /// `hypot(e_N, e_E)` is the horizontal part of the chord between the two points.
-pub fn horizontal_errors(ellipsoid: &Ellipsoid, lla: &[f64], lla_true: &[f64], out: &mut [f64]) -> Result<()> {
+pub fn horizontal_errors(
+    ellipsoid: &Ellipsoid,
+    lla: &[f64],
+    lla_true: &[f64],
+    out: &mut [f64],
+) -> Result<()> {
     let n = check_rows("lla", lla, 3)?;
     check_n_rows("lla_true", lla_true, 3, n)?;
     check_len("out", out, 2 * n)?;
-    for ((p, q), o) in lla.chunks_exact(3).zip(lla_true.chunks_exact(3)).zip(out.chunks_exact_mut(2)) {
-        let est = ellipsoid.lla_to_ecef(Geodetic { lat: p[0], lon: p[1], alt: p[2] })?;
-        let tru = ellipsoid.lla_to_ecef(Geodetic { lat: q[0], lon: q[1], alt: q[2] })?;
+    for ((p, q), o) in lla
+        .chunks_exact(3)
+        .zip(lla_true.chunks_exact(3))
+        .zip(out.chunks_exact_mut(2))
+    {
+        let est = ellipsoid.lla_to_ecef(Geodetic {
+            lat: p[0],
+            lon: p[1],
+            alt: p[2],
+        })?;
+        let tru = ellipsoid.lla_to_ecef(Geodetic {
+            lat: q[0],
+            lon: q[1],
+            alt: q[2],
+        })?;
         let c_ne = dcm_ecef_to_ned(q[0], q[1])?;
         let d = nalgebra::Vector3::new(est[0] - tru[0], est[1] - tru[1], est[2] - tru[2]);
         let e_n = c_ne * d;
@@ -180,11 +214,16 @@ mod tests {
         // Points ±(3, 0) and ±(0, 1) rotated by 30°: σ_1² = 4.5, σ_2² = 0.5 about the origin.
         let (s, c) = 30f64.to_radians().sin_cos();
         let pts = [(3.0, 0.0), (-3.0, 0.0), (0.0, 1.0), (0.0, -1.0)];
-        let e: Vec<f64> = pts.iter().flat_map(|&(x, y)| [c * x - s * y, s * x + c * y]).collect();
+        let e: Vec<f64> = pts
+            .iter()
+            .flat_map(|&(x, y)| [c * x - s * y, s * x + c * y])
+            .collect();
         let g = cep_gaussian(&e).unwrap();
         assert!((g.sigma_major - 4.5f64.sqrt()).abs() < 1e-14);
         assert!((g.sigma_minor - 0.5f64.sqrt()).abs() < 1e-14);
-        assert!((g.cep - 0.5 * CEP_ISOTROPIC_FACTOR * (4.5f64.sqrt() + 0.5f64.sqrt())).abs() < 1e-14);
+        assert!(
+            (g.cep - 0.5 * CEP_ISOTROPIC_FACTOR * (4.5f64.sqrt() + 0.5f64.sqrt())).abs() < 1e-14
+        );
     }
 
     #[test]
@@ -201,10 +240,18 @@ mod tests {
         // Chord vs arc differ by O(R·1e-18); curvature of the offset by O(R·1e-12) down.
         assert!((out[0] - (r_m + 100.0) * 1e-6).abs() < 1e-6, "{}", out[0]);
         assert!(out[1].abs() < 1e-6);
-        assert!((out[3] - (r_t + 100.0) * lat.cos() * 1e-6).abs() < 1e-6, "{}", out[3]);
+        assert!(
+            (out[3] - (r_t + 100.0) * lat.cos() * 1e-6).abs() < 1e-6,
+            "{}",
+            out[3]
+        );
         // The parallel curves towards the polar axis: a chord of length d along it points
         // north by d² tan φ / (2 (R_T + h)) (≈ 1.6e-6 m here); ECEF rounding ~1e-9 m.
         let d = out[3];
-        assert!((out[2] - d * d * lat.tan() / (2.0 * (r_t + 100.0))).abs() < 1e-8, "{}", out[2]);
+        assert!(
+            (out[2] - d * d * lat.tan() / (2.0 * (r_t + 100.0))).abs() < 1e-8,
+            "{}",
+            out[2]
+        );
     }
 }

@@ -53,7 +53,10 @@ impl Grade {
 fn by_decade(arg: &'static str, value: f64, medium: f64) -> Result<Grade> {
     check_finite(arg, &[value])?;
     if value < 0.0 {
-        return Err(Error::OutOfRange { arg, message: format!("must be >= 0, got {value}") });
+        return Err(Error::OutOfRange {
+            arg,
+            message: format!("must be >= 0, got {value}"),
+        });
     }
     let root10 = 10f64.sqrt();
     Ok(if value < medium / root10 {

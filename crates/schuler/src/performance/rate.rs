@@ -32,10 +32,22 @@ pub fn cep_rate(t: &[f64], cep: &[f64], fit: RateFit) -> Result<CepRate> {
     check_finite("cep", cep)?;
     let need = if fit == RateFit::WithOffset { 3 } else { 2 };
     if t.len() < need {
-        return Err(Error::Shape { arg: "t", expected: format!("at least {need} samples"), got: format!("{}", t.len()) });
+        return Err(Error::Shape {
+            arg: "t",
+            expected: format!("at least {need} samples"),
+            got: format!("{}", t.len()),
+        });
     }
     if let Some(i) = t.windows(2).position(|w| w[1] <= w[0]) {
-        return Err(Error::OutOfRange { arg: "t", message: format!("must increase strictly, got {} then {} at index {}", t[i], t[i + 1], i + 1) });
+        return Err(Error::OutOfRange {
+            arg: "t",
+            message: format!(
+                "must increase strictly, got {} then {} at index {}",
+                t[i],
+                t[i + 1],
+                i + 1
+            ),
+        });
     }
     let t0 = t[0];
     let (rate, offset) = match fit {
@@ -62,8 +74,16 @@ pub fn cep_rate(t: &[f64], cep: &[f64], fit: RateFit) -> Result<CepRate> {
             (k, cm - k * tm)
         }
     };
-    let ss: f64 = t.iter().zip(cep).map(|(&ti, &ci)| (ci - offset - rate * (ti - t0)).powi(2)).sum();
-    Ok(CepRate { rate, offset, rms_residual: (ss / t.len() as f64).sqrt() })
+    let ss: f64 = t
+        .iter()
+        .zip(cep)
+        .map(|(&ti, &ci)| (ci - offset - rate * (ti - t0)).powi(2))
+        .sum();
+    Ok(CepRate {
+        rate,
+        offset,
+        rms_residual: (ss / t.len() as f64).sqrt(),
+    })
 }
 
 #[cfg(test)]
