@@ -58,7 +58,7 @@ fn gauss_error_bound(s: usize, x: f64) -> f64 {
 }
 
 /// Node count for a step of `h` s given the trajectory's fastest angular frequency `omega`.
-fn nodes_for(h: f64, omega: f64, max_nodes: usize) -> usize {
+pub(crate) fn nodes_for(h: f64, omega: f64, max_nodes: usize) -> usize {
     (2..max_nodes).find(|&s| gauss_error_bound(s, omega * h) < 1e-19).unwrap_or(max_nodes).max(1).min(max_nodes)
 }
 

@@ -14,12 +14,14 @@
 //! - geodetic position from `lat' = v_N/(r_M+h)`, `lon' = v_E/((r_T+h) cos lat)`, `h' = −v_D`
 //!   by the Gauss collocation method of order 16 on the same nodes.
 
+pub mod ecef;
 pub mod generate;
 pub mod motion;
 pub mod profile;
 pub mod quadrature;
 pub mod scenarios;
 
+pub use ecef::{Channel, EcefGenerator, EcefKinematics, EcefTrajectory, EcefTruth};
 pub use generate::{generate, generate_with, GenOptions, Generator, ImuRecord, TruthSample};
 pub use motion::{right_jacobian_times, Kinematics, Oscillation, Segment, Start, Trajectory};
 pub use quadrature::GaussLegendre;
