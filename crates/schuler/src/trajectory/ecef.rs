@@ -298,7 +298,7 @@ impl EcefTrajectory {
     /// pitch oscillation a quarter of it at 0.13 Hz. `north` picks the pole.
     pub fn polar_circling(north: bool, radius: f64, period: f64, lon_rate: f64, alt: f64, roll_amplitude: f64) -> Result<EcefTrajectory> {
         check_finite("polar_circling", &[radius, period, lon_rate, alt, roll_amplitude])?;
-        if !(period > 0.0) || !(radius > 0.0) || radius > 1e6 {
+        if period <= 0.0 || radius <= 0.0 || radius > 1e6 {
             return Err(Error::OutOfRange { arg: "period", message: format!("need period > 0 s and 0 < radius <= 1000 km, got {period}, {radius}") });
         }
         let pole = if north { 0.5 * PI } else { -0.5 * PI };
