@@ -27,9 +27,13 @@ def test_presets_mapping_and_datasheet_values() -> None:
         assert want in names
     assert len(imu.presets) == len(names)
     low = imu.presets["table3.2-low"]
-    # Table 3.2 low accuracy: >= 1e-1 deg/h gyros, >= 1e-5 g accelerometers.
-    assert low.gyro.bias_turn_on_dph == pytest.approx(0.1, rel=1e-15)
-    assert low.accel.bias_turn_on_ug == pytest.approx(10.0, rel=1e-12)
+    # Table 3.2 low accuracy: >= 1e-1 deg/h gyros, >= 1e-5 g accelerometers; the preset sits half
+    # a decade inside the open-ended band (10^-0.5 deg/h, 10^-4.5 g = 10^1.5 ug).
+    assert low.gyro.bias_turn_on_dph == pytest.approx(10**-0.5, rel=1e-15)
+    assert low.accel.bias_turn_on_ug == pytest.approx(10**1.5, rel=1e-12)
+    high = imu.presets["table3.2-high"]
+    assert high.gyro.bias_turn_on_dph == pytest.approx(10**-3.5, rel=1e-15)
+    assert high.accel.bias_turn_on_ug == pytest.approx(10**-1.5, rel=1e-12)
     # Table 3.1 moderate: geometric middles 10^-2.5 part/part, 10^1.5 deg/h, 10^0.5 deg/sqrt(h).
     mod = imu.presets["table3.1-moderate"]
     assert mod.gyro.scale_turn_on_ppm == pytest.approx(10**3.5, rel=1e-12)

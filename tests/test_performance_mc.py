@@ -1,8 +1,8 @@
 """Monte Carlo standards check (seed §3.8, Table 3.2): free-inertial 2 h runs, vertical channel
 held by a perfect altimeter, CEP(t) across runs and the CEP rate, per Table 3.2 preset.
 
-Oracles: the Table 3.2 decades; linearity (the three presets differ only by a factor 10 in
-every bias, so the same seeds give errors 10x apart); the Schuler-loop closed form of the
+Oracles: the Table 3.2 decades; linearity (the three presets differ only by a factor 10**1.5 in
+every bias, so the same seeds give errors 10**1.5 x apart); the Schuler-loop closed form of the
 stationary error from a horizontal gyro bias with the drawn biases; the algorithm error with
 ideal sensors at the chosen sample rates.
 """
@@ -32,17 +32,15 @@ def test_stationary_cep_rates_land_in_their_decades(stationary: dict[str, perf.M
     assert {g: r.grade for g, r in stationary.items()} == {"high": "high", "medium": "medium", "low": "low"}, rates
     assert rates["high"] <= 0.1  # Table 3.2: <= 1e-1 nmi/h
     assert 10**-0.5 <= rates["medium"] < 10**0.5  # ~1 nmi/h
-    # Table 3.2 quotes >= 10 nmi/h; the preset sits at the gyro boundary 0.1 deg/h, which gives
-    # 1.18 R sigma_g ~ 7-9 nmi/h: in the order of 10 (the decade), not above 10 itself.
-    assert rates["low"] >= 10**0.5
+    assert rates["low"] >= 10.0  # Table 3.2: >= 10 nmi/h
 
 
-def test_presets_scale_by_ten(stationary: dict[str, perf.MonteCarloResult]) -> None:
-    # Biases scale by exactly 10 per grade with the same draws; the error model is linear to
-    # O(error angle) ~ 1e-3 relative at the low grade.
+def test_presets_scale_by_their_bias_ratio(stationary: dict[str, perf.MonteCarloResult]) -> None:
+    # Biases scale by exactly 10**1.5 per grade with the same draws; the error model is linear to
+    # O(error angle) ~ 3e-3 relative at the low grade.
     h, m, lo = (stationary[g].fit.rate_m_s for g in ("high", "medium", "low"))
-    assert m / h == pytest.approx(10.0, rel=1e-3)
-    assert lo / m == pytest.approx(10.0, rel=2e-3)
+    assert m / h == pytest.approx(10**1.5, rel=1e-3)
+    assert lo / m == pytest.approx(10**1.5, rel=5e-3)
 
 
 def test_stationary_error_follows_the_schuler_closed_form(stationary: dict[str, perf.MonteCarloResult]) -> None:
@@ -86,7 +84,7 @@ def test_figure8_heading_changes_average_the_body_fixed_biases(stationary: dict[
         assert r.fit.rate_m_s < 0.5 * stationary[g].fit.rate_m_s, (g, r.fit.rate_nmi_h, stationary[g].fit.rate_nmi_h)
     # medium vs low: both far above the algorithm error (~0.1 m at 20 Hz, which does not scale
     # with the biases and shifts the high/medium ratio by ~0.3 %)
-    assert res["low"].fit.rate_m_s / res["medium"].fit.rate_m_s == pytest.approx(10.0, rel=2e-3)
+    assert res["low"].fit.rate_m_s / res["medium"].fit.rate_m_s == pytest.approx(10**1.5, rel=5e-3)
 
 
 def test_process_pool_gives_the_same_runs_as_serial() -> None:

@@ -5,8 +5,13 @@
 //! scale factor (part/part → ppm) as the fixed-pattern scale-factor repeatability
 //! `scale_turn_on_ppm`, "bias stability" (deg/h) as the turn-on bias `bias_turn_on_dph`, "bias
 //! drift" (deg/√h, the unit of an angle random walk) as `arw_deg_rt_h`, and the upper end of
-//! "max. input" (10² deg/s) as the range. `table3.2-*` take the gyro (deg/h) and
-//! accelerometer (g → µg) bias levels of Table 3.2 as turn-on biases, nothing else.
+//! "max. input" (10² deg/s) as the range. `table3.2-*` take gyro (deg/h) and accelerometer
+//! (g → µg) bias levels of Table 3.2 as turn-on biases, nothing else: medium at the table's
+//! ≈ 10⁻² deg/h, 10⁻⁶ g; high and low, whose bands are open-ended (≤ 10⁻³, ≥ 10⁻¹ deg/h), half a
+//! decade inside their bands (10⁻³·⁵ and 10⁻⁰·⁵ deg/h). Why not the printed edges: a stationary
+//! 2 h Monte Carlo with sensors exactly at 10⁻¹ deg/h, 10⁻⁵ g gives a CEP rate of 8.9 nmi/h,
+//! short of the INS row's "≥ 10 nmi/h" — the sensor and INS rows of Table 3.2 do not meet at the
+//! band edges, so an edge-valued preset is not representative of its grade.
 //!
 //! Note on Table 3.1: its deg/√s column does not follow from its deg/√h column
 //! (1 deg/√h = 1/60 deg/√s): 10⁻²–10⁻¹ deg/√h is 1.7·10⁻⁴–1.7·10⁻³ deg/√s, not the printed
@@ -113,10 +118,11 @@ pub fn preset(name: &str) -> Result<ImuSpec> {
         "table3.1-inertial" => table31((-6.0, -4.0), (-4.0, -2.0), (-4.0, -3.0)),
         "table3.1-intermediate" => table31((-4.0, -3.0), (-2.0, 1.0), (-2.0, -1.0)),
         "table3.1-moderate" => table31((-3.0, -2.0), (1.0, 2.0), (0.0, 1.0)),
-        // Table 3.2: gyroscopes deg/h, accelerometers g.
-        "table3.2-high" => table32(1e-3, 1e-7),
+        // Table 3.2: gyroscopes deg/h, accelerometers g (high/low half a decade inside their
+        // open-ended bands; see the module doc).
+        "table3.2-high" => table32(10f64.powf(-3.5), 10f64.powf(-7.5)),
         "table3.2-medium" => table32(1e-2, 1e-6),
-        "table3.2-low" => table32(1e-1, 1e-5),
+        "table3.2-low" => table32(10f64.powf(-0.5), 10f64.powf(-4.5)),
         // Representative datasheet-class values.
         "consumer-mems" => typical(
             (1800.0, 10.0, 0.5, 10000.0, 10000.0, 2000.0, 360.0),
