@@ -17,17 +17,24 @@ const N: usize = 100_000;
 
 /// Deterministic pseudo-random numbers in [0, 1) (a small LCG: benchmarks need no statistics).
 fn uniform(n: usize, seed: u64) -> Vec<f64> {
-    let mut s = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    let mut s = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
     (0..n)
         .map(|_| {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (s >> 11) as f64 / (1u64 << 53) as f64
         })
         .collect()
 }
 
 fn scaled(n: usize, seed: u64, lo: f64, hi: f64) -> Vec<f64> {
-    uniform(n, seed).into_iter().map(|u| lo + (hi - lo) * u).collect()
+    uniform(n, seed)
+        .into_iter()
+        .map(|u| lo + (hi - lo) * u)
+        .collect()
 }
 
 /// Inputs of every kernel (the same in the criterion and the instruction-count modes).
@@ -58,12 +65,24 @@ impl Data {
         batch::rotvec_from_quat_batch(&quat, &mut rv).unwrap();
         let omega = scaled(3 * N, 4, -1.0, 1.0);
         let lat = scaled(N, 5, -1.57, 1.57);
-        let lon = scaled(N, 6, -3.14, 3.14);
+        let lon = scaled(N, 6, -std::f64::consts::PI, std::f64::consts::PI);
         let alt = scaled(N, 7, -1000.0, 100_000.0);
         let lla: Vec<f64> = (0..N).flat_map(|k| [lat[k], lon[k], alt[k]]).collect();
         let mut r_e = vec![0.0; 3 * N];
         Ellipsoid::WGS84.lla_to_ecef_batch(&lla, &mut r_e).unwrap();
-        Data { roll, pitch, yaw, dcm, quat, rv, omega, lat, alt, lla, r_e }
+        Data {
+            roll,
+            pitch,
+            yaw,
+            dcm,
+            quat,
+            rv,
+            omega,
+            lat,
+            alt,
+            lla,
+            r_e,
+        }
     }
 }
 
@@ -78,21 +97,55 @@ type Kernel = fn(&Data, &mut Out);
 
 /// (group, name, kernel): every batched kernel benchmarked, on `N` items.
 const KERNELS: &[(&str, &str, Kernel)] = &[
-    ("attitude", "dcm_from_euler", |d, o| batch::dcm_from_euler_batch(&d.roll, &d.pitch, &d.yaw, &mut o.o9).unwrap()),
-    ("attitude", "quat_from_dcm", |d, o| batch::quat_from_dcm_batch(&d.dcm, &mut o.o4).unwrap()),
-    ("attitude", "dcm_from_quat", |d, o| batch::dcm_from_quat_batch(&d.quat, &mut o.o9).unwrap()),
-    ("attitude", "quat_from_rotvec", |d, o| batch::quat_from_rotvec_batch(&d.rv, &mut o.o4).unwrap()),
-    ("attitude", "rotvec_from_quat", |d, o| batch::rotvec_from_quat_batch(&d.quat, &mut o.o3).unwrap()),
-    ("attitude", "quat_multiply", |d, o| batch::quat_multiply_batch(&d.quat, &d.quat, &mut o.o4).unwrap()),
-    ("attitude", "bortz_rate", |d, o| batch::bortz_rate_batch(&d.rv, &d.omega, &mut o.o3).unwrap()),
-    ("earth", "lla_to_ecef", |d, o| Ellipsoid::WGS84.lla_to_ecef_batch(&d.lla, &mut o.o3).unwrap()),
-    ("earth", "ecef_to_lla", |d, o| Ellipsoid::WGS84.ecef_to_lla_batch(&d.r_e, &mut o.o3).unwrap()),
-    ("earth", "normal_gravity_n", |d, o| NormalGravity::wgs84().gravity_n_batch(&d.lat, &d.alt, &mut o.o3).unwrap()),
-    ("earth", "normal_gravitation_e", |d, o| NormalGravity::wgs84().gravitation_e_batch(&d.r_e, &mut o.o3).unwrap()),
+    ("attitude", "dcm_from_euler", |d, o| {
+        batch::dcm_from_euler_batch(&d.roll, &d.pitch, &d.yaw, &mut o.o9).unwrap()
+    }),
+    ("attitude", "quat_from_dcm", |d, o| {
+        batch::quat_from_dcm_batch(&d.dcm, &mut o.o4).unwrap()
+    }),
+    ("attitude", "dcm_from_quat", |d, o| {
+        batch::dcm_from_quat_batch(&d.quat, &mut o.o9).unwrap()
+    }),
+    ("attitude", "quat_from_rotvec", |d, o| {
+        batch::quat_from_rotvec_batch(&d.rv, &mut o.o4).unwrap()
+    }),
+    ("attitude", "rotvec_from_quat", |d, o| {
+        batch::rotvec_from_quat_batch(&d.quat, &mut o.o3).unwrap()
+    }),
+    ("attitude", "quat_multiply", |d, o| {
+        batch::quat_multiply_batch(&d.quat, &d.quat, &mut o.o4).unwrap()
+    }),
+    ("attitude", "bortz_rate", |d, o| {
+        batch::bortz_rate_batch(&d.rv, &d.omega, &mut o.o3).unwrap()
+    }),
+    ("earth", "lla_to_ecef", |d, o| {
+        Ellipsoid::WGS84
+            .lla_to_ecef_batch(&d.lla, &mut o.o3)
+            .unwrap()
+    }),
+    ("earth", "ecef_to_lla", |d, o| {
+        Ellipsoid::WGS84
+            .ecef_to_lla_batch(&d.r_e, &mut o.o3)
+            .unwrap()
+    }),
+    ("earth", "normal_gravity_n", |d, o| {
+        NormalGravity::wgs84()
+            .gravity_n_batch(&d.lat, &d.alt, &mut o.o3)
+            .unwrap()
+    }),
+    ("earth", "normal_gravitation_e", |d, o| {
+        NormalGravity::wgs84()
+            .gravitation_e_batch(&d.r_e, &mut o.o3)
+            .unwrap()
+    }),
 ];
 
 fn outputs() -> Out {
-    Out { o9: vec![0.0; 9 * N], o4: vec![0.0; 4 * N], o3: vec![0.0; 3 * N] }
+    Out {
+        o9: vec![0.0; 9 * N],
+        o4: vec![0.0; 4 * N],
+        o3: vec![0.0; 3 * N],
+    }
 }
 
 fn criterion_run(c: &mut Criterion, data: &Data) {
@@ -101,7 +154,9 @@ fn criterion_run(c: &mut Criterion, data: &Data) {
         let mut g = c.benchmark_group(group);
         g.throughput(Throughput::Elements(N as u64));
         for (_, name, k) in KERNELS.iter().filter(|k| k.0 == group) {
-            g.bench_function(BenchmarkId::new(*name, N), |b| b.iter(|| k(black_box(data), &mut out)));
+            g.bench_function(BenchmarkId::new(*name, N), |b| {
+                b.iter(|| k(black_box(data), &mut out))
+            });
         }
         g.finish();
     }

@@ -46,9 +46,9 @@ pub fn check_finite(arg: &'static str, values: &[f64]) -> Result<()> {
     }
 }
 
-/// Whether every value is finite: `x − x` is 0 for finite `x` and NaN for NaN/±inf, and eight
-/// independent sums let the loop vectorise (no early exit), ~0.3 instructions per value on
-/// long slices.
+/// Whether every value is finite: `0 · x` is 0 for finite `x` and NaN for NaN/±inf, and eight
+/// independent sums let the loop vectorise (no early exit): ~0.3 instructions per value on
+/// long slices, against ~4 for `position`.
 #[inline]
 fn all_finite(values: &[f64]) -> bool {
     if values.len() < 16 {
@@ -59,10 +59,10 @@ fn all_finite(values: &[f64]) -> bool {
     let tail = chunks.remainder();
     for c in chunks {
         for k in 0..8 {
-            acc[k] += c[k] - c[k];
+            acc[k] += 0.0 * c[k];
         }
     }
-    let t: f64 = tail.iter().map(|v| v - v).sum();
+    let t: f64 = tail.iter().map(|v| 0.0 * v).sum();
     (acc.iter().sum::<f64>() + t) == 0.0
 }
 

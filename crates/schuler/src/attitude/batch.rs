@@ -48,6 +48,28 @@ fn output_len(out: &[f64], n: usize, width: usize) -> Result<()> {
     Ok(())
 }
 
+/// Checks `input` (rows of `win`, finite) and `out` (as many rows of `wout`), then calls
+/// `f(row index, input row, output row)` row by row: the loop every unary batch shares.
+#[inline]
+fn map_rows(
+    arg: &'static str,
+    input: &[f64],
+    (win, wout): (usize, usize),
+    out: &mut [f64],
+    mut f: impl FnMut(usize, &[f64], &mut [f64]) -> Result<()>,
+) -> Result<()> {
+    let n = input_rows(arg, input, win)?;
+    output_len(out, n, wout)?;
+    for (i, (s, o)) in input
+        .chunks_exact(win)
+        .zip(out.chunks_exact_mut(wout))
+        .enumerate()
+    {
+        f(i, s, o)?;
+    }
+    Ok(())
+}
+
 /// Prefixes a per-item error with its row index.
 fn at_row(i: usize, e: Error) -> Error {
     match e {
@@ -186,62 +208,50 @@ pub fn euler_from_quat_batch(
 
 /// Unit quaternions (n × 4, `q0 ≥ 0`) of n row-major rotation matrices `c` (n × 9).
 pub fn quat_from_dcm_batch(c: &[f64], out: &mut [f64]) -> Result<()> {
-    let n = input_rows("c", c, 9)?;
-    output_len(out, n, 4)?;
-    for (i, (s, o)) in c.chunks_exact(9).zip(out.chunks_exact_mut(4)).enumerate() {
+    map_rows("c", c, (9, 4), out, |i, s, o| {
         write_quat(o, quat_from_dcm(&read_dcm("c", i, s)?));
-    }
-    Ok(())
+        Ok(())
+    })
 }
 
 /// Row-major DCMs (n × 9) of n unit quaternions `q` (n × 4), `c · v = q ⊗ v ⊗ q*`.
 pub fn dcm_from_quat_batch(q: &[f64], out: &mut [f64]) -> Result<()> {
-    let n = input_rows("q", q, 4)?;
-    output_len(out, n, 9)?;
-    for (i, (s, o)) in q.chunks_exact(4).zip(out.chunks_exact_mut(9)).enumerate() {
+    map_rows("q", q, (4, 9), out, |i, s, o| {
         write_dcm(o, &dcm_from_quat(read_unit_quat("q", i, s)?));
-    }
-    Ok(())
+        Ok(())
+    })
 }
 
 /// Unit quaternions (n × 4) of n rotation vectors `rv` (n × 3, rad): `q = exp(rv)`.
 pub fn quat_from_rotvec_batch(rv: &[f64], out: &mut [f64]) -> Result<()> {
-    let n = input_rows("rv", rv, 3)?;
-    output_len(out, n, 4)?;
-    for (s, o) in rv.chunks_exact(3).zip(out.chunks_exact_mut(4)) {
+    map_rows("rv", rv, (3, 4), out, |_, s, o| {
         write_quat(o, quat_from_rotvec(&Vector3::from_column_slice(s)));
-    }
-    Ok(())
+        Ok(())
+    })
 }
 
 /// Rotation vectors (n × 3, rad, angle ≤ π) of n unit quaternions `q` (n × 4).
 pub fn rotvec_from_quat_batch(q: &[f64], out: &mut [f64]) -> Result<()> {
-    let n = input_rows("q", q, 4)?;
-    output_len(out, n, 3)?;
-    for (i, (s, o)) in q.chunks_exact(4).zip(out.chunks_exact_mut(3)).enumerate() {
+    map_rows("q", q, (4, 3), out, |i, s, o| {
         write_vec(o, &rotvec_from_quat(read_unit_quat("q", i, s)?));
-    }
-    Ok(())
+        Ok(())
+    })
 }
 
 /// Row-major DCMs (n × 9) of n rotation vectors `rv` (n × 3, rad): `c = exp([rv×])`.
 pub fn dcm_from_rotvec_batch(rv: &[f64], out: &mut [f64]) -> Result<()> {
-    let n = input_rows("rv", rv, 3)?;
-    output_len(out, n, 9)?;
-    for (s, o) in rv.chunks_exact(3).zip(out.chunks_exact_mut(9)) {
+    map_rows("rv", rv, (3, 9), out, |_, s, o| {
         write_dcm(o, &dcm_from_rotvec(&Vector3::from_column_slice(s)));
-    }
-    Ok(())
+        Ok(())
+    })
 }
 
 /// Rotation vectors (n × 3, rad, angle ≤ π) of n row-major rotation matrices `c` (n × 9).
 pub fn rotvec_from_dcm_batch(c: &[f64], out: &mut [f64]) -> Result<()> {
-    let n = input_rows("c", c, 9)?;
-    output_len(out, n, 3)?;
-    for (i, (s, o)) in c.chunks_exact(9).zip(out.chunks_exact_mut(3)).enumerate() {
+    map_rows("c", c, (9, 3), out, |i, s, o| {
         write_vec(o, &rotvec_from_dcm(&read_dcm("c", i, s)?));
-    }
-    Ok(())
+        Ok(())
+    })
 }
 
 /// Hamilton products `p ⊗ q` row by row (n × 4 each; any finite quaternions).
@@ -261,27 +271,23 @@ pub fn quat_multiply_batch(p: &[f64], q: &[f64], out: &mut [f64]) -> Result<()> 
 
 /// Conjugates `[q0, −q1, −q2, −q3]` row by row (n × 4; any finite quaternions).
 pub fn quat_conjugate_batch(q: &[f64], out: &mut [f64]) -> Result<()> {
-    let n = input_rows("q", q, 4)?;
-    output_len(out, n, 4)?;
-    for (s, o) in q.chunks_exact(4).zip(out.chunks_exact_mut(4)) {
+    map_rows("q", q, (4, 4), out, |_, s, o| {
         write_quat(o, read_quat(s).conjugate());
-    }
-    Ok(())
+        Ok(())
+    })
 }
 
 /// `q / |q|` row by row (n × 4); refuses a zero-norm row, naming `q` and the row.
 pub fn quat_normalize_batch(q: &[f64], out: &mut [f64]) -> Result<()> {
-    let n = input_rows("q", q, 4)?;
-    output_len(out, n, 4)?;
-    for (i, (s, o)) in q.chunks_exact(4).zip(out.chunks_exact_mut(4)).enumerate() {
+    map_rows("q", q, (4, 4), out, |i, s, o| {
         write_quat(
             o,
             read_quat(s)
                 .normalize_named("q")
                 .map_err(|e| at_row(i, e))?,
         );
-    }
-    Ok(())
+        Ok(())
+    })
 }
 
 /// Rotated vectors `q ⊗ v ⊗ q*` (n × 3, units of `v`) of n unit quaternions `q` (n × 4) and
