@@ -10,9 +10,18 @@
 //!   `c_{b(k−1) b(k)} = exp([φ×])`. Closed form (Ignagni 1990; Savage, *Strapdown Analytics*
 //!   §7.1.1.1): `φ = Δθ + Σ_{i<j} k_ij Δθ_i × Δθ_j`, `Δθ = Σ Δθ_i`.
 //! - `Δv_sf = ∫ c_{b(k−1) b(t)} f_ib_b dt`, the specific-force velocity increment:
-//!   `Δv_sf = Δv + ½ Δθ × Δv + Δv_scul` (rotation compensation plus sculling), with
-//!   `Δv_scul = Σ_{i<j} k_ij (Δθ_i × Δv_j + Δv_i × Δθ_j)` (Savage §7.2.2.2; same coefficients
-//!   as coning).
+//!   `Δv_sf = Δv + ½ Δθ × Δv + (1/6) Δθ × (Δθ × Δv) + Δv_scul` (rotation compensation to
+//!   second order plus sculling), with `Δv_scul = Σ_{i<j} k_ij (Δθ_i × Δv_j + Δv_i × Δθ_j)`
+//!   (Savage §7.2.2.2; same coefficients as coning).
+//!
+//! Why the `(1/6)` term: with `α(t) = ∫₀ᵗ ω` and `c_{b(k−1)b(t)} ≈ I + [α×] + ½[α×]²`,
+//! `Δv_sf = ∫f + ∫α×f + ½∫α×(α×f)`. For rates linear in time the first two integrals are
+//! exactly `Δv + ½Δθ×Δv + Δv_scul`; the third is `(1/6)Δθ×(Δθ×Δv)` to leading order
+//! (constant rates; remainder `O(|Δθ|³|Δv|)`). Leaving it out — as the textbook forms do —
+//! is a body-frame error `(1/6)ω×(ω×f)T³` per step: in a coordinated turn (rate r, speed V)
+//! a horizontal acceleration error `r³VT²/6` toward the turn centre, 2e-6 m/s² for a
+//! 6°/s turn at 100 m/s and 100 Hz, which left 1.5 cm after 1 h on the figure-8 scenario
+//! (6.6 mm with the term; `docs/strapdown.md`). [`Coning::None`] keeps first order.
 //!
 //! Coefficients (derivation in `docs/strapdown.md`; pinned by the coning tests): for pure coning
 //! every cross product `Δθ_i × Δθ_j` lies along the cone axis with size
@@ -47,8 +56,8 @@ pub const MAX_SUBSAMPLES: usize = 8;
 /// Attitude (coning) and velocity (sculling) algorithm of one update interval.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Coning {
-    /// No coning or sculling compensation: `φ = Δθ`, `Δv_sf = Δv + ½ Δθ × Δv` (rotation
-    /// compensation only). Any number of sub-samples (summed).
+    /// No coning or sculling compensation: `φ = Δθ`, `Δv_sf = Δv + ½ Δθ × Δv` (first-order
+    /// rotation compensation only; every other algorithm adds `(1/6) Δθ × (Δθ × Δv)`). Any number of sub-samples (summed).
     None,
     /// One previous interval: `φ = Δθ + (1/12) Δθ_{k−1} × Δθ`,
     /// `Δv_scul = (1/12)(Δθ_{k−1} × Δv + Δv_{k−1} × Δθ)` with the interval totals. Any number of
@@ -182,6 +191,10 @@ pub fn interval_increments(
     }
     let mut phi = th;
     let mut dv_sf = v + 0.5 * th.cross(&v);
+    if alg != Coning::None {
+        // second-order rotation term (1/6) Δθ × (Δθ × Δv) of ∫ exp([α×]) f dt (module notes)
+        dv_sf += th.cross(&th.cross(&v)) / 6.0;
+    }
     match alg {
         Coning::None => {}
         Coning::OnePrevious => add_previous(&mut phi, &mut dv_sf, &th, &v, hist),
@@ -324,4 +337,56 @@ pub fn pair_residual_rate(m: usize, pairs: &[(usize, usize, f64)], omega: f64, d
     let s2 = (0.5 * x).sin().powi(2);
     let alg: f64 = pairs.iter().map(|&(i, j, k)| 4.0 * s2 * k * ((j - i) as f64 * x).sin()).sum();
     (truth - alg) / dt
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::attitude::dcm_from_rotvec;
+
+    /// `∫₀ᵀ exp([ω t ×]) f dt` for constant `ω`, `f` by 2000-panel Simpson quadrature of the
+    /// core's `dcm_from_rotvec` (independent of the closed form).
+    fn fine_dv_sf(w: &Vector3<f64>, f: &Vector3<f64>, dt: f64) -> Vector3<f64> {
+        let n = 2000;
+        let h = dt / n as f64;
+        let mut s = Vector3::zeros();
+        for i in 0..=n {
+            let wgt = if i == 0 || i == n { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
+            s += wgt * (dcm_from_rotvec(&(w * (i as f64 * h))) * f);
+        }
+        s * h / 3.0
+    }
+
+    /// Constant rates: the closed forms (any algorithm but `None`) match `∫ exp([α×]) f` to the
+    /// third-order remainder `|Δθ|³|Δv|/24`; the error shrinks 8× per halving of the angle
+    /// (without the (1/6) term it would be `|Δθ|²|Δv|/6` and shrink 4×).
+    #[test]
+    fn second_order_rotation_term_constant_rates() {
+        let f = Vector3::new(0.3, -1.2, -9.8);
+        let dir = Vector3::new(0.2, 0.7, 0.5).normalize();
+        let mut errs = Vec::new();
+        for angle in [4e-2, 2e-2, 1e-2] {
+            let dt = 0.01;
+            let w = dir * (angle / dt);
+            let exact = fine_dv_sf(&w, &f, dt);
+            for (alg, m) in [(Coning::OnePrevious, 1), (Coning::TwoSample, 1), (Coning::TwoSample, 2), (Coning::ThreeSample, 3), (Coning::FourSample, 4)] {
+                let th = vec![w * (dt / m as f64); m];
+                let dv = vec![f * (dt / m as f64); m];
+                // a previous interval with the same constant rates (its sculling term is 0)
+                let mut hist = ConingHistory::default();
+                interval_increments(alg, dt, &th, &dv, &mut hist).unwrap();
+                let (_, dv_sf) = interval_increments(alg, dt, &th, &dv, &mut hist).unwrap();
+                let err = (dv_sf - exact).norm();
+                let bound = angle.powi(3) * (f.norm() * dt) / 24.0;
+                assert!(err <= 1.05 * bound, "{alg:?} m={m} angle {angle}: {err:e} > {bound:e}");
+                if alg == Coning::TwoSample && m == 1 {
+                    errs.push(err);
+                }
+            }
+        }
+        for w in errs.windows(2) {
+            let ratio = w[0] / w[1];
+            assert!((7.0..9.0).contains(&ratio), "error ratio per halving {ratio}");
+        }
+    }
 }
