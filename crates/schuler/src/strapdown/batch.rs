@@ -164,12 +164,16 @@ impl Navigator {
         let n = check_batch(m, dt, theta_b, dv_b, altimeter)?;
         out.reserve(n / output_every + 1);
         let w = 3 * m;
-        for i in 0..n {
+        // steps left until the global step count is the next multiple of output_every
+        let every = output_every as u64;
+        let mut to_output = every - self.steps() % every;
+        for (i, (th, dv)) in theta_b.chunks_exact(w).zip(dv_b.chunks_exact(w)).enumerate() {
             let h = if dt.len() == 1 { dt[0] } else { dt[i] };
-            let rows = i * w..(i + 1) * w;
-            self.step_with_altimeter(h, &theta_b[rows.clone()], &dv_b[rows], altimeter.map(|a| a[i]))
-                .map_err(|e| at_step(i, e))?;
-            if self.steps().is_multiple_of(output_every as u64) {
+            // inputs checked above (shapes, dt, finiteness): the step without the re-checks
+            self.step_checked(h, th, dv, altimeter.map(|a| a[i])).map_err(|e| at_step(i, e))?;
+            to_output -= 1;
+            if to_output == 0 {
+                to_output = every;
                 out.push(self).map_err(|e| at_step(i, e))?;
             }
         }

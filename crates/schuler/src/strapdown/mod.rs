@@ -27,6 +27,7 @@
 
 pub mod batch;
 pub mod coning;
+pub mod kernels;
 pub mod navigator;
 
 pub use batch::{increments_from_rates, integrate, RateMethod, Solution};

@@ -7,13 +7,14 @@ use std::f64::consts::FRAC_PI_2;
 use nalgebra::{Matrix3, Vector3};
 
 use super::coning::{interval_increments, ConingHistory, MAX_SUBSAMPLES};
+use super::kernels::{quat_exp, unit};
 use super::{Config, GravityEval, MechFrame, NavState, VerticalChannel};
 use crate::attitude::{dcm_from_quat, quat_from_dcm, quat_from_rotvec, quat_multiply, Quat};
 use crate::earth::geodetic::Geodetic;
 use crate::earth::local_frames::{dcm_ecef_to_ned, dcm_wander_to_ned};
 use crate::earth::normal_gravity::NormalGravity;
 use crate::earth::Ellipsoid;
-use crate::error::{check_finite, check_latitude};
+use crate::error::check_finite;
 use crate::{Error, Result};
 
 /// Quantities of the last step in the form of seed Figs. 3.21/3.22 (all SI, NED = n).
@@ -77,11 +78,6 @@ fn arr(v: &Vector3<f64>) -> [f64; 3] {
     [v.x, v.y, v.z]
 }
 
-/// Unit quaternion product with renormalization (keeps rounding from accumulating).
-fn unit(q: Quat) -> Quat {
-    let n = q.norm();
-    Quat::new(q.q0 / n, q.q1 / n, q.q2 / n, q.q3 / n)
-}
 
 /// Wraps a longitude to (−π, π].
 fn wrap_lon(lon: f64) -> f64 {
@@ -262,19 +258,41 @@ impl Navigator {
                     got: format!("{} values", x.len()),
                 });
             }
-            check_finite(arg, x)?;
         }
-        if let Some(h) = alt_ref {
-            check_finite("altimeter", &[h])?;
+        // one test for NaN/inf anywhere (x·0 is NaN exactly for non-finite x); the named error
+        // comes from check_finite
+        let probe = theta_b.iter().chain(dv_b).chain(alt_ref.as_ref()).fold(0.0, |acc, x| acc + x * 0.0);
+        if probe.is_nan() {
+            check_finite("theta_b", theta_b)?;
+            check_finite("dv_b", dv_b)?;
+            check_finite("altimeter", &[alt_ref.unwrap_or(0.0)])?;
+        }
+        self.step_checked(dt, theta_b, dv_b, alt_ref)
+    }
+
+    /// [`Navigator::step_with_altimeter`] for inputs already checked by the caller (the batch
+    /// checks a whole chunk first): `dt` positive and finite, `3·subsamples` finite values each.
+    #[inline]
+    pub(crate) fn step_checked(&mut self, dt: f64, theta_b: &[f64], dv_b: &[f64], alt_ref: Option<f64>) -> Result<()> {
+        let m = self.cfg.subsamples;
+        let row = |x: &[f64], i: usize| Vector3::new(x[3 * i], x[3 * i + 1], x[3 * i + 2]);
+        if m == 1 {
+            return self.advance(dt, &[row(theta_b, 0)], &[row(dv_b, 0)], alt_ref);
         }
         let mut th = [Vector3::zeros(); MAX_SUBSAMPLES];
         let mut dv = [Vector3::zeros(); MAX_SUBSAMPLES];
         for i in 0..m {
-            th[i] = Vector3::new(theta_b[3 * i], theta_b[3 * i + 1], theta_b[3 * i + 2]);
-            dv[i] = Vector3::new(dv_b[3 * i], dv_b[3 * i + 1], dv_b[3 * i + 2]);
+            th[i] = row(theta_b, i);
+            dv[i] = row(dv_b, i);
         }
+        self.advance(dt, &th[..m], &dv[..m], alt_ref)
+    }
+
+    /// The step after the input checks: `th`, `dv` the sub-sample increments.
+    #[inline]
+    fn advance(&mut self, dt: f64, th: &[Vector3<f64>], dv: &[Vector3<f64>], alt_ref: Option<f64>) -> Result<()> {
         let mut hist = self.hist;
-        let (phi, dv_sf_b) = interval_increments(self.cfg.coning, dt, &th[..m], &dv[..m], &mut hist)?;
+        let (phi, dv_sf_b) = interval_increments(self.cfg.coning, dt, th, dv, &mut hist)?;
         let alt_ref = match self.cfg.vertical {
             VerticalChannel::Free => None,
             VerticalChannel::Altimeter { .. } => alt_ref,
@@ -289,8 +307,8 @@ impl Navigator {
         self.t += dt;
         self.steps += 1;
         self.last_dt = dt;
-        self.last_theta = th[..m].iter().sum();
-        self.last_dv_b = dv[..m].iter().sum();
+        self.last_theta = hist.theta;
+        self.last_dv_b = hist.dv;
         self.last_dv = dv_frame;
         Ok(())
     }
@@ -327,7 +345,7 @@ impl Navigator {
 
     /// `q(k) = exp(−ζ) ⊗ q(k−1) ⊗ exp(φ)`, normalized.
     fn attitude_update(q: Quat, zeta: &Vector3<f64>, phi: &Vector3<f64>) -> Quat {
-        unit(quat_multiply(quat_multiply(quat_from_rotvec(&-zeta), q), quat_from_rotvec(phi)))
+        unit(quat_multiply(quat_multiply(quat_exp(&-zeta), q), quat_exp(phi)))
     }
 
     fn step_ned(&mut self, dt: f64, phi: &Vector3<f64>, dv_sf_b: &Vector3<f64>, alt_ref: Option<f64>) -> Result<Vector3<f64>> {
@@ -337,8 +355,10 @@ impl Navigator {
         let v_mid = v0 + 0.5 * self.dv_prev;
         let lat_m = lat + 0.5 * self.dpos_prev.x;
         let h_m = h + 0.5 * self.dpos_prev.z;
-        check_latitude("lat", lat_m)?;
-        let w_ie = v3(self.ell.earth_rate_n(lat_m)?);
+        // earth quantities at the mid-interval latitude, once: earth rate now, transport and
+        // geodetic rates at the mid-interval velocity below (checks the latitude)
+        let point = self.ell.ned_point(lat_m)?;
+        let w_ie = v3(point.w_ie_n);
         // transport rate at this mid-interval t_{k−½}, extrapolated linearly from the two
         // previous mid-intervals t_{k−3/2}, t_{k−5/2}: 2 w(k−3/2) − w(k−5/2). (It enters the
         // velocity through the Coriolis/transport and ½ζ× terms. A half-step lag here, e.g.
@@ -351,18 +371,18 @@ impl Navigator {
         // position (Eqs. 3.12-3.16): trapezoid on velocity, radii at the mid-interval point
         let vbar = 0.5 * (v0 + v1);
         let hbar = h - 0.5 * dt * vbar.z;
-        let rates = self.ell.latlon_rates(lat_m, hbar, arr(&vbar))?;
-        let lat1 = lat + dt * rates.lat_rate;
+        let r = point.rates(hbar, arr(&vbar))?;
+        let lat1 = lat + dt * r.rates.lat_rate;
         if lat1.abs() > FRAC_PI_2 {
             return Err(Error::OutOfRange {
                 arg: "lat",
                 message: format!("the NED mechanization cannot pass over a pole (latitude would become {lat1} rad); use the wander frame"),
             });
         }
-        let lon1 = wrap_lon(lon + dt * rates.lon_rate);
-        let mut h1 = h + dt * rates.alt_rate;
+        let lon1 = wrap_lon(lon + dt * r.rates.lon_rate);
+        let mut h1 = h + dt * r.rates.alt_rate;
         // attitude: navigation-frame rotation at the mid-interval state
-        let w_en = v3(self.ell.transport_rate_n(lat_m, hbar, arr(&vbar))?);
+        let w_en = v3(r.w_en_n);
         let q1 = Self::attitude_update(self.q, &((w_ie + w_en) * dt), phi);
         let dpos = Vector3::new(lat1 - lat, 0.0, h1 - h);
         let (dh, dvd) = self.vertical_loop(dt, h1, alt_ref);
