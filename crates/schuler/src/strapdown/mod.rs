@@ -5,8 +5,8 @@
 //! budget in `docs/strapdown.md`):
 //!
 //! 1. Sensor compensation ([`coning`]): rotation vector `φ` (coning) and specific-force velocity
-//!    increment `Δv_sf_b = Δv + ½ Δθ × Δv + Δv_scul` (rotation and sculling), in the body axes at
-//!    `t_{k−1}`.
+//!    increment `Δv_sf_b = Δv + ½ Δθ × Δv + (1/6) Δθ × (Δθ × Δv) + Δv_scul` (rotation to second
+//!    order and sculling), in the body axes at `t_{k−1}`.
 //! 2. Velocity: `Δv_sf_n = (I − ½[ζ×]) c_nb(k−1) Δv_sf_b`, `ζ = (w_ie_n + w_en_n)·T` the
 //!    navigation-frame rotation over the interval; `v_n(k) = v_n(k−1) + Δv_sf_n +
 //!    (g_n − (2 w_ie_n + w_en_n) × v_n)·T`, with gravity (the core's exact normal gravity), earth
