@@ -357,6 +357,9 @@ impl Navigator {
         let h_m = h + 0.5 * self.dpos_prev.z;
         // earth quantities at the mid-interval latitude, once: earth rate now, transport and
         // geodetic rates at the mid-interval velocity below (checks the latitude)
+        if lat_m.abs() > FRAC_PI_2 {
+            return Err(pole_crossing(lat_m));
+        }
         let point = self.ell.ned_point(lat_m)?;
         let w_ie = v3(point.w_ie_n);
         // transport rate at this mid-interval t_{k−½}, extrapolated linearly from the two
@@ -374,10 +377,7 @@ impl Navigator {
         let r = point.rates(hbar, arr(&vbar))?;
         let lat1 = lat + dt * r.rates.lat_rate;
         if lat1.abs() > FRAC_PI_2 {
-            return Err(Error::OutOfRange {
-                arg: "lat",
-                message: format!("the NED mechanization cannot pass over a pole (latitude would become {lat1} rad); use the wander frame"),
-            });
+            return Err(pole_crossing(lat1));
         }
         let lon1 = wrap_lon(lon + dt * r.rates.lon_rate);
         let mut h1 = h + dt * r.rates.alt_rate;
@@ -513,5 +513,16 @@ impl Navigator {
             w_ib_n: arr(&(c_nb * w_b)),
             c_nb: c,
         })
+    }
+}
+
+/// The refusal of a NED step whose latitude (extrapolated mid-interval or new) passes a pole.
+/// Checked before the earth functions see the latitude, so the message always names the cause
+/// and the remedy (regression: the mid-interval extrapolation once crossed first and the user
+/// got the earth model's bare "latitude out of range").
+fn pole_crossing(lat: f64) -> Error {
+    Error::OutOfRange {
+        arg: "lat",
+        message: format!("the NED mechanization cannot pass over a pole (latitude would become {lat} rad); use the wander frame"),
     }
 }
