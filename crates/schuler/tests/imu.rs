@@ -591,21 +591,3 @@ fn rates_variant_equals_increments_over_dt() {
         assert!((x / dt - y).abs() <= 1e-12 * y.abs().max(1e-3));
     }
 }
-
-/// Throughput of the core loop (run with `--ignored --nocapture` in release).
-#[test]
-#[ignore]
-fn throughput_samples_per_second() {
-    let dt = 1e-3;
-    let n = 200_000;
-    let th = constant(n, [1e-2, -2e-2, 3e-2], dt);
-    let dv = constant(n, [0.0, 0.0, -G0], dt);
-    for name in ["ideal", "navigation-rlg", "consumer-mems"] {
-        let m = preset(name).unwrap().to_model().unwrap();
-        let mut sim = ImuSimulator::new(&m, dt, 1).unwrap();
-        let (mut g, mut a, mut fl) = (vec![0.0; 3 * n], vec![0.0; 3 * n], vec![0u8; 6 * n]);
-        let t0 = std::time::Instant::now();
-        sim.process_increments(&th, &dv, None, &mut g, &mut a, &mut fl).unwrap();
-        println!("{name}: {:.3e} samples/s", n as f64 / t0.elapsed().as_secs_f64());
-    }
-}

@@ -112,9 +112,11 @@ fn fly_record(rec: &ImuRecord, cfg: Config, sub: usize) -> Errors {
 
 /// The error budget of docs/strapdown.md: the same record through variants of the algorithm
 /// (`cargo test --release --test strapdown_figure8 -- --ignored --nocapture`; RATE=200 for the
-/// rate scaling).
+/// rate scaling). It checks the budget's conclusions: the gravity model and the NED-only terms
+/// (NED vs wander vs ECEF) matter below 1 mm, two sub-samples and the exact velocity integral
+/// each beat the default, and every variant is inside issue 3's 1 cm / 2e-9 rad.
 #[test]
-#[ignore = "error-budget study, prints a table"]
+#[ignore = "8 variants of a 1 h, 100 Hz run (about a minute in release): the error-budget study behind docs/strapdown.md; its first row runs in CI as the test above"]
 fn figure8_scenario_error_budget() {
     let rate: f64 = std::env::var("RATE").map(|s| s.parse().unwrap()).unwrap_or(100.0);
     let rec = generate(&scenario(), 1.0 / rate, (3600.0 * rate).round() as usize, 2).unwrap();
@@ -129,8 +131,15 @@ fn figure8_scenario_error_budget() {
         ("ECEF two_sample m=1", Config { frame: MechFrame::Ecef, ..base }, 1),
         ("ECEF exact m=2", Config { frame: MechFrame::Ecef, coning: Coning::Exact, ..base }, 2),
     ];
+    let mut errors = Vec::new();
     for (name, cfg, sub) in cases {
         let e = fly_record(&rec, cfg, sub);
         println!("{name:36} horizontal {:.3e} m  attitude {:.3e} rad", e.horizontal, e.attitude);
+        assert!(e.horizontal <= 1e-2 && e.attitude <= 2e-9, "{name}: {} m, {} rad", e.horizontal, e.attitude);
+        errors.push(e.horizontal);
     }
+    let base = errors[0];
+    assert!((errors[1] - base).abs() < 1e-3, "gravity model: {} vs {base}", errors[1]);
+    assert!((errors[5] - base).abs() < 1e-3 && (errors[6] - base).abs() < 1e-3, "frames: {errors:?}");
+    assert!(errors[2] < base && errors[4] < base, "two sub-samples / exact: {errors:?}");
 }
