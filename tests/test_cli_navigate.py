@@ -197,6 +197,36 @@ def test_imu_simulate_writes_a_navigable_log(tmp_path: Path) -> None:
     assert code == 0, text
 
 
+def test_imu_simulate_from_a_trajectory_scenario_navigates_against_its_truth(tmp_path: Path) -> None:
+    # [scenario] trajectory = ...: the generator's exact increments feed the sensor model and
+    # the log carries the truth. With the error-free preset the measured increments equal the
+    # ideal ones, and navigating from the truth stays on it (the closed-loop test of the
+    # generator and navigator, now through two CLI commands and two files).
+    traj = tmp_path / "rest.toml"
+    traj.write_text('name = "rest"\n[start]\nlat_deg = 45.0\nlon_deg = 7.0\nalt = 100.0\n[output]\nrate_hz = 100.0\nduration = 20.0\n')
+    scen = tmp_path / "sim.toml"
+    scen.write_text('[imu]\npreset = "ideal"\n[scenario]\ndt_s = 0.01\nseed = 1\ntrajectory = "rest.toml"\n')
+    out = tmp_path / "imu.parquet"
+    code, text = _run(["imu", "simulate", str(scen), "--out", str(out)])
+    assert code == 0, text
+    log = read_imu_log(out)
+    assert log.theta_b.shape == (2000, 3)
+    # at rest: w_ib_b = c_bn w_ie_n (level, heading north: c_bn = I), so dtheta = w_ie_n dt exactly
+    np.testing.assert_allclose(log.theta_b, np.tile(earth_rate_n(math.radians(45.0)) * 0.01, (2000, 1)), rtol=1e-12, atol=0)
+    sol = tmp_path / "s.parquet"
+    code, text = _run(["navigate", str(out), "--init-from-truth", "--out", str(sol)])
+    assert code == 0, text
+    s = read_solution(sol)
+    assert abs(math.radians(float(s["lat_deg"][-1])) - math.radians(45.0)) * 6.4e6 < 1e-6  # metres
+    # dt_s must match the trajectory's rate, and the sources exclude each other
+    scen.write_text('[imu]\npreset = "ideal"\n[scenario]\ndt_s = 0.02\ntrajectory = "rest.toml"\n')
+    code, text = _run(["imu", "simulate", str(scen), "--out", str(out)])
+    assert code != 0 and "dt_s" in text
+    scen.write_text('[imu]\npreset = "ideal"\n[scenario]\ndt_s = 0.01\nduration_s = 5\ntrajectory = "rest.toml"\n')
+    code, text = _run(["imu", "simulate", str(scen), "--out", str(out)])
+    assert code != 0 and "duration_s" in text
+
+
 @pytest.mark.parametrize("args", [["navigate"], ["trajectory"], ["imu"], ["imu", "simulate"]])
 def test_new_commands_have_help_with_units(args: list[str]) -> None:
     code, text = _run([*args, "--help"])

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import tomllib
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
@@ -13,9 +13,14 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 from schuler._validate import FloatArray, as_array
 from schuler.imu.config import ImuConfig
 
+if TYPE_CHECKING:
+    from schuler.trajectory import ImuData
+
 
 class ScenarioConfig(BaseModel):
-    """Ideal inputs of a simulation: constant rates or an ``.npz`` of increments."""
+    """Ideal inputs of a simulation: constant rates, an ``.npz`` of increments, or a reference
+    trajectory scenario TOML (``trajectory = "figure8.toml"``, see ``docs/trajectory.md``) whose
+    exact ideal increments are used (its sample interval must equal ``dt_s``)."""
 
     model_config = ConfigDict(extra="forbid")
 
@@ -25,10 +30,16 @@ class ScenarioConfig(BaseModel):
     w_ib_b: list[float] | None = None
     f_ib_b: list[float] | None = None
     input_npz: str | None = None
+    trajectory: str | None = None
     temperature_c: Annotated[float, Field(allow_inf_nan=False)] | None = None
 
     @model_validator(mode="after")
     def _one_source(self) -> ScenarioConfig:
+        if self.trajectory is not None:
+            others = [k for k in ("input_npz", "w_ib_b", "f_ib_b", "duration_s") if getattr(self, k) is not None]
+            if others:
+                raise ValueError(f"`trajectory` gives the inputs and the duration; drop {others}")
+            return self
         if self.input_npz is None:
             if self.duration_s is None or self.w_ib_b is None or self.f_ib_b is None:
                 raise ValueError("give `input_npz`, or `duration_s` with constant `w_ib_b` and `f_ib_b`")
@@ -40,9 +51,31 @@ class ScenarioConfig(BaseModel):
             raise ValueError("give either `input_npz` or constant `w_ib_b`/`f_ib_b`, not both")
         return self
 
+    def truth(self, base: Path) -> dict[str, FloatArray] | None:
+        """Truth of the ``trajectory`` source at the n + 1 sample boundaries (``lat``, ``lon``,
+        ``alt``, ``v_n``, ``q_nb``; rad, m, m/s), or None for the other sources."""
+        if self.trajectory is None:
+            return None
+        d = self._trajectory_data(base)
+        return {"lat": d.lat, "lon": d.lon, "alt": d.alt, "v_n": d.v_n, "q_nb": d.q_nb}
+
+    def _trajectory_data(self, base: Path) -> ImuData:
+        from schuler import trajectory as tj
+
+        assert self.trajectory is not None
+        p = Path(self.trajectory)
+        sc = tj.load_scenario(p if p.is_absolute() else base / p)
+        if abs(sc.rate_hz * self.dt_s - 1.0) > 1e-12:
+            raise ValueError(f"`dt_s` = {self.dt_s} s differs from the trajectory's 1/rate_hz = {1.0 / sc.rate_hz} s")
+        # the IMU samples whole intervals: the interval increments, whatever the sub-sampling
+        return sc.generate()
+
     def inputs(self, base: Path) -> tuple[FloatArray, FloatArray, FloatArray | None]:
         """Ideal ``theta_b``, ``dv_b`` (n, 3) and the temperature (n,) or None."""
-        if self.input_npz is not None:
+        if self.trajectory is not None:
+            d = self._trajectory_data(base)
+            th, dv, temp = d.theta_b, d.dv_b, None
+        elif self.input_npz is not None:
             p = Path(self.input_npz)
             data = np.load(p if p.is_absolute() else base / p)
             th = as_array("theta_b", data["theta_b"], (3,))

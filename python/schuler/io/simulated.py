@@ -61,6 +61,23 @@ def write_simulated_log(scenario_path: str | Path, out_path: str | Path) -> Path
         name = f"flags_gyro{j}" if j < ng else f"flags_accel{j - ng}"
         extra[name] = _pad(flags[:, j].astype(np.uint8))
         units[name] = "bits"
+    truth = sc.truth(Path(scenario_path).parent)
+    if truth is not None:
+        # truth columns (rad, m, m/s) at the row times, so the log navigates with --init-from-truth
+        for name in ("lat", "lon", "alt"):
+            extra[name] = np.asarray(truth[name])
+            units[name] = "m" if name == "alt" else "rad"
+        for i, a in enumerate(("v_n", "v_e", "v_d")):
+            extra[a] = np.asarray(truth["v_n"])[:, i]
+            units[a] = "m/s"
+        for i in range(4):
+            extra[f"q{i}"] = np.asarray(truth["q_nb"])[:, i]
+            units[f"q{i}"] = "1"
+        from schuler.attitude import euler_from_quat
+
+        for name, angle in zip(("roll", "pitch", "yaw"), euler_from_quat(truth["q_nb"])):
+            extra[name] = np.asarray(angle)
+            units[name] = "rad"
     meta = {"schuler.dt": repr(float(sc.dt_s)), "schuler.seed": str(sc.seed), "schuler.scenario": Path(scenario_path).name}
     if triad:
         return write_imu_log(out_path, t=t, theta_b=gyro, dv_b=accel, extra=extra, extra_units=units, metadata=meta)
