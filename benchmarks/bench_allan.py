@@ -3,7 +3,8 @@
     python benchmarks/bench_allan.py [--n-peer 1e6] [--n-big 1e8] [--per-decade 13]
 
 Both libraries compute the overlapping ADEV of the same white + random-walk rate record at
-the same averaging factors (log-spaced, ~100 values for 1e8 samples). allantools
+the same averaging factors: schuler's default log grid (``tau_grid``, 13 per decade: 96 values for
+1e8 samples; from m = 65536 on multiples of 1024, which the core runs on a row layout). allantools
 (``pip install allantools==2024.6``, the ``bench`` extra) runs on ``--n-peer`` samples only
 (on 1e8 it needs several GB and minutes); schuler runs on that size for the ratio and then
 alone on ``--n-big``. Prints samples, tau count, seconds, samples/s, ratio and the largest
@@ -30,9 +31,10 @@ def record(n: int, dt: float, seed: int = 1) -> np.ndarray:
     return y
 
 
-def factors(n: int, per_decade: int) -> np.ndarray:
-    m = np.unique(np.rint(np.logspace(0, np.log10(n // 2), int(per_decade * np.log10(n // 2)) + 1)).astype(np.int64))
-    return m[m <= n // 2]
+def factors(n: int, dt: float, per_decade: int) -> np.ndarray:
+    """schuler's default log grid (``schuler.allan.tau_grid``) as averaging factors m; both
+    libraries get these taus. From m = 65536 on they are multiples of 1024."""
+    return np.rint(al.tau_grid(n, dt, per_decade=per_decade) / dt).astype(np.int64)
 
 
 def time_it(fn, repeat: int = 1) -> tuple[float, object]:
@@ -55,7 +57,7 @@ def main() -> None:
 
     n = int(args.n_peer)
     y = record(n, dt)
-    m = factors(n, args.per_decade)
+    m = factors(n, dt, args.per_decade)
     taus = m * dt
     t_s, (_, dev_s) = time_it(lambda: al.adev(y, dt, taus), repeat=3)
     try:
@@ -74,7 +76,7 @@ def main() -> None:
     nb = int(args.n_big)
     if nb > 0:
         y = record(nb, dt)
-        mb = factors(nb, args.per_decade)
+        mb = factors(nb, dt, args.per_decade)
         t_b, _ = time_it(lambda: al.adev(y, dt, mb * dt))
         rows.append(("schuler.allan.adev", nb, mb.size, t_b, None, None))
 

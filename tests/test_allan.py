@@ -274,3 +274,34 @@ def test_refuses_bad_input_with_named_argument() -> None:
         al.identify([1.0, 2.0], [1.0, 0.7], units="furlong/s")
     with pytest.raises(ValueError, match="`adev`"):
         al.identify([1.0, 2.0], [1.0, -0.7])
+
+
+def test_tau_grid_is_the_default_grid_and_rounds_long_factors() -> None:
+    dt = 0.01
+    y = np.random.default_rng(3).standard_normal(20_000)
+    taus, _ = al.adev(y, dt)
+    np.testing.assert_array_equal(al.tau_grid(y.size, dt), taus)
+    np.testing.assert_array_equal(np.rint(al.tau_grid(1000, 1.0, per_decade=None)), [1, 2, 4, 8, 16, 32, 64, 128, 256])  # m <= 500
+    m = np.rint(al.tau_grid(10**8, dt, per_decade=13) / dt).astype(np.int64)
+    assert m.size == 96 and m[-1] <= 10**8 // 2
+    long = m[m >= 65536]
+    assert np.all(long % 1024 == 0) and np.all(np.diff(m) > 0)
+    # within 0.8 % of the log-spaced value 10^(i/13) nearest to each
+    ideal = 10.0 ** (np.arange(0, 13 * 8 + 1) / 13.0)
+    assert np.max(np.min(np.abs(long[:, None] / ideal[None, :] - 1.0), axis=1)) <= 0.008
+    with pytest.raises(ValueError, match="`n`"):
+        al.tau_grid(0, dt)
+    with pytest.raises(ValueError, match="`per_decade`"):
+        al.tau_grid(100, dt, per_decade=0)
+    with pytest.raises(ValueError, match="`dt`"):
+        al.tau_grid(100, -1.0)
+
+
+def test_nan_in_a_column_is_named_by_row_and_column() -> None:
+    y = np.ones((50, 3))
+    y[17, 2] = np.nan
+    with pytest.raises(ValueError, match=r"`rate_samples` must be finite, got nan at index \(17, 2\)"):
+        al.adev(y, 0.1)
+    y[17, 2] = np.inf
+    with pytest.raises(ValueError, match=r"index \(17, 2\)"):
+        al.hdev(y, 0.1)

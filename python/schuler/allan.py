@@ -6,6 +6,7 @@ time ``tau = m·dt`` (IEEE Std 952-1997 Annex C, IEEE Std 1293, NIST SP1065):
 
 - :func:`adev`, :func:`mdev`, :func:`hdev`: overlapping Allan, modified Allan and overlapping
   Hadamard deviation of rate samples (rad/s, deg/s, m/s², ...); the result has the input's units.
+- :func:`tau_grid`: the default log-spaced (or octave) averaging times for a record length.
 - :func:`adev_from_phase` etc.: the same from phase data (rad, m/s, or clock time error in s).
 - :func:`confidence_interval`, :func:`adev_ci`: chi-squared intervals from the Greenhall-Riley
   equivalent degrees of freedom (as Stable32), or the NIST SP1065 Table 5 closed forms.
@@ -64,8 +65,11 @@ def _check_dt(dt: Any) -> float:
 
 
 def _samples(name: str, value: Any, min_rows: int) -> tuple[FloatArray, bool]:
-    """Returns C-contiguous (n, k) float64 rows and whether the input was 1-D."""
-    arr = as_array(name, value)
+    """Returns C-contiguous (n, k) float64 rows and whether the input was 1-D.
+
+    NaN/inf are left to the core, which finds them in a pass it makes anyway (see
+    :func:`_deviation`): a separate check here costs 10 % of a long record's run."""
+    arr = as_array(name, value, finite=False)
     if arr.ndim not in (1, 2):
         raise ValueError(f"`{name}` must have shape (n,) or (n, k), got {arr.shape}")
     one_d = arr.ndim == 1
@@ -102,12 +106,35 @@ def _deviation(kind: DevKind, name: str, data: Any, dt: float, taus: Taus, *, ph
     n_phase = rows.shape[0] if phase else rows.shape[0] + 1
     m = _factors(taus, dt, n_phase, kind)
     fn = _core.allan_dev_phase if phase else _core.allan_dev
-    dev = fn(kind, rows, dt, m)
+    try:
+        dev = fn(kind, rows, dt, m)
+    except ValueError:
+        as_array(name, rows)  # a NaN/inf: name it with its (row, column) index
+        raise
     return (m * dt).astype(np.float64), (dev[:, 0] if one_d else dev)
 
 
 # --------------------------------------------------------------------------------------------
 # deviations
+
+
+def tau_grid(n: int, dt: float, *, per_decade: int | None = 10, kind: DevKind = "adev", phase: bool = False) -> FloatArray:
+    """Averaging times (s) of the default grid for ``n`` samples taken every ``dt`` s.
+
+    ``per_decade`` log-spaced values ``tau = m·dt`` with ``m = round(10^(i/per_decade))``
+    (``None``: octaves ``m = 2^j``) from ``dt`` to the largest usable ``m`` (``(N-1)/2`` for
+    adev, ``(N-1)/3`` for mdev/hdev; ``N = n + 1`` phase points for rate samples, ``n`` with
+    ``phase=True``). From ``m = 65536`` on, ``m`` is rounded to a multiple of 1024 (tau moves
+    by at most 0.8 %): the core evaluates such factors on a cache-friendly row layout, about
+    three times faster on long records. ``taus="decade"`` is this grid with 10 per decade.
+    """
+    dt = _check_dt(dt)
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise ValueError(f"`n` must be a positive number of samples, got {n!r}")
+    if per_decade is not None and (isinstance(per_decade, bool) or not isinstance(per_decade, (int, np.integer)) or per_decade < 1):
+        raise ValueError(f"`per_decade` must be a positive integer or None (octaves), got {per_decade!r}")
+    n_phase = int(n) if phase else int(n) + 1
+    return (_core.allan_m_grid(kind, n_phase, 0 if per_decade is None else int(per_decade)) * dt).astype(np.float64)
 
 
 def adev(rate_samples: ArrayLike, dt: float, taus: Taus = None) -> tuple[FloatArray, FloatArray]:

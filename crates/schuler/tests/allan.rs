@@ -193,6 +193,23 @@ fn grids() {
     assert_eq!(&g[..12], &[1, 2, 3, 4, 5, 6, 8, 10, 13, 16, 20, 25]);
     assert_eq!(*g.last().unwrap(), 1000); // max m = (2001 − 1)/2
     assert_eq!(m_grid(Deviation::Hadamard, 31, Grid::Octave).unwrap(), vec![1, 2, 4, 8]);
+    // long factors on the per-decade grid are multiples of 1024 (the row layout), within 0.8 %
+    // of the log-spaced value, still increasing and inside the valid range
+    let n = 100_000_001;
+    let g = m_grid(Deviation::Allan, n, Grid::PerDecade(13)).unwrap();
+    assert!(g.windows(2).all(|w| w[0] < w[1]));
+    assert!(*g.last().unwrap() <= (n - 1) / 2);
+    let mut i = 0;
+    for &m in g.iter().filter(|&&m| m >= 65_536) {
+        assert_eq!(m % 1024, 0, "{m}");
+        while 10f64.powf((i + 1) as f64 / 13.0) < m as f64 * 0.992 {
+            i += 1;
+        }
+        let want = 10f64.powf(i as f64 / 13.0);
+        let near = [want, 10f64.powf((i + 1) as f64 / 13.0)].iter().map(|w| (m as f64 / w - 1.0).abs()).fold(1.0, f64::min);
+        assert!(near <= 0.008, "m {m} is {near} from the grid");
+    }
+    assert!(g.iter().filter(|&&m| m >= 65_536).count() > 30);
 }
 
 /// EDF: SP1065 Table 5 closed forms at hand-computed points; Greenhall's algorithm against an

@@ -13,6 +13,7 @@
 //! `(x_{i+m} − x_i)/τ` is the mean rate over `[i·dt, i·dt + τ)` and the deviations come out in
 //! the units of `y`.
 
+use super::row_sums;
 use crate::error::{Error, Result};
 
 /// Which two-sample deviation to compute (all overlapping estimators).
@@ -105,7 +106,7 @@ const BLOCK: usize = 1 << 12;
 
 /// Neumaier-compensated `total += v`.
 #[inline]
-fn neumaier(total: &mut f64, comp: &mut f64, v: f64) {
+pub(super) fn neumaier(total: &mut f64, comp: &mut f64, v: f64) {
     let t = *total + v;
     if total.abs() >= v.abs() {
         *comp += (*total - t) + v;
@@ -185,7 +186,7 @@ fn sum_sq_tiled(x: &[f64], m: &[usize], order: usize) -> Vec<f64> {
 }
 
 /// Block sum for starts `s..e` at factor `m` of the given difference order.
-type Kernel = fn(&[f64], usize, usize, usize, usize) -> f64;
+pub(super) type Kernel = fn(&[f64], usize, usize, usize, usize) -> f64;
 
 #[inline(always)]
 fn kernel_generic(x: &[f64], s: usize, e: usize, m: usize, order: usize) -> f64 {
@@ -213,7 +214,7 @@ fn kernel_avx2(x: &[f64], s: usize, e: usize, m: usize, order: usize) -> f64 {
 }
 
 /// The widest kernel this CPU runs (same arithmetic, wider vectors: results agree to rounding).
-fn select_kernel() -> Kernel {
+pub(super) fn select_kernel() -> Kernel {
     #[cfg(target_arch = "x86_64")]
     {
         if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
@@ -263,11 +264,26 @@ pub fn deviation_from_phase(kind: Deviation, x: &[f64], dt: f64, m: &[usize]) ->
     Ok(devs_unchecked(kind, x, dt, m))
 }
 
+/// Σ of the squared order-2 or order-3 differences for every factor in `m`: factors that are
+/// multiples of the row stride on the row layout ([`super::row_sums`]), the rest tiled. The
+/// two orders visit the same terms; only the rounding of the sum differs.
+fn sum_sq(x: &[f64], m: &[usize], order: usize) -> Vec<f64> {
+    let (rows, tiled): (Vec<usize>, Vec<usize>) = (0..m.len()).partition(|&t| row_sums::uses_rows(m[t]));
+    let pick = |idx: &[usize]| idx.iter().map(|&t| m[t]).collect::<Vec<_>>();
+    let mut out = vec![0.0; m.len()];
+    for (idx, sums) in [(&tiled, sum_sq_tiled(x, &pick(&tiled), order)), (&rows, row_sums::sum_sq_rows(x, &pick(&rows), order))] {
+        for (&t, v) in idx.iter().zip(sums) {
+            out[t] = v;
+        }
+    }
+    out
+}
+
 /// Deviation values from checked inputs.
 fn devs_unchecked(kind: Deviation, x: &[f64], dt: f64, m: &[usize]) -> Vec<f64> {
     let sums = match kind {
-        Deviation::Allan => sum_sq_tiled(x, m, 2),
-        Deviation::Hadamard => sum_sq_tiled(x, m, 3),
+        Deviation::Allan => sum_sq(x, m, 2),
+        Deviation::Hadamard => sum_sq(x, m, 3),
         Deviation::Modified => m.iter().map(|&mt| sum_sq_modified(x, mt)).collect(),
     };
     m.iter()
@@ -315,8 +331,16 @@ fn mean_strided(n: usize, get: impl Fn(usize) -> f64) -> f64 {
 /// phase small so its rounding (≤ ½ ulp of |x|) stays far below the second differences even for
 /// a large bias over 1e8 samples. The running sum is kept per block of 4096 plus a compensated
 /// block base, so the error does not accumulate along the record.
-fn phase_into(n: usize, get: impl Fn(usize) -> f64, dt: f64, out: &mut [f64]) {
+///
+/// Returns `false`, with `out` untouched, when the mean is not finite: a NaN or infinity in the
+/// rate, or finite values so large that their sum overflows. The callers check finiteness
+/// only then, saving a pass over long records.
+#[must_use]
+fn phase_into(n: usize, get: impl Fn(usize) -> f64, dt: f64, out: &mut [f64]) -> bool {
     let mean = mean_strided(n, &get);
+    if !mean.is_finite() {
+        return false;
+    }
     out[0] = 0.0;
     let (mut base, mut comp) = (0.0, 0.0);
     for (b, chunk) in out[1..=n].chunks_mut(BLOCK).enumerate() {
@@ -328,15 +352,26 @@ fn phase_into(n: usize, get: impl Fn(usize) -> f64, dt: f64, out: &mut [f64]) {
         }
         neumaier(&mut base, &mut comp, local);
     }
+    true
+}
+
+/// The error behind a `false` from [`phase_into`]: the first NaN/infinity in `rate`, else the
+/// overflow of its sum.
+fn rate_error(rate: &[f64]) -> Error {
+    match crate::error::check_finite("rate", rate) {
+        Err(e) => e,
+        Ok(()) => Error::OutOfRange { arg: "rate", message: "the sum of the rate samples overflows; scale the record down".into() },
+    }
 }
 
 /// Phase `x` (length `n + 1`) of `n` rate samples `y` taken every `dt` seconds, with the mean
 /// rate removed (see the module docs): `x_0 = 0`, `x_{k+1} = x_k + (y_k − ȳ)·dt`.
 pub fn phase_from_rate(rate: &[f64], dt: f64) -> Result<Vec<f64>> {
     check_dt(dt)?;
-    crate::error::check_finite("rate", rate)?;
     let mut x = vec![0.0; rate.len() + 1];
-    phase_into(rate.len(), |i| rate[i], dt, &mut x);
+    if !phase_into(rate.len(), |i| rate[i], dt, &mut x) {
+        return Err(rate_error(rate));
+    }
     Ok(x)
 }
 
@@ -350,15 +385,13 @@ pub fn deviation_from_rate(kind: Deviation, rate: &[f64], k: usize, dt: f64, m: 
         return Err(Error::Shape { arg: "rate", expected: "at least one column".into(), got: "0 columns".into() });
     }
     let n = crate::error::check_rows("rate", rate, k)?;
-    crate::error::check_finite("rate", rate)?;
     check_m(kind, n + 1, m)?;
     let mut x = vec![0.0; n + 1];
     let mut out = vec![0.0; m.len() * k];
     for axis in 0..k {
-        if k == 1 {
-            phase_into(n, |i| rate[i], dt, &mut x);
-        } else {
-            phase_into(n, |i| rate[i * k + axis], dt, &mut x);
+        let ok = if k == 1 { phase_into(n, |i| rate[i], dt, &mut x) } else { phase_into(n, |i| rate[i * k + axis], dt, &mut x) };
+        if !ok {
+            return Err(rate_error(rate));
         }
         for (t, v) in devs_unchecked(kind, &x, dt, m).into_iter().enumerate() {
             out[t * k + axis] = v;
@@ -397,9 +430,15 @@ pub fn deviation_from_phase_rows(kind: Deviation, phase: &[f64], k: usize, dt: f
 pub enum Grid {
     /// m = 1, 2, 4, 8, …
     Octave,
-    /// m = round(10^(i/p)), duplicates removed: about `p` values per decade.
+    /// m = round(10^(i/p)), duplicates removed: about `p` values per decade. From
+    /// [`GRID_ROW_ROUNDING_FROM`] on, m is rounded to a multiple of
+    /// [`row_sums::ROW_STRIDE`] instead (τ moves by at most 0.8 %), which lets those long
+    /// factors run on the cache-friendly row layout.
     PerDecade(usize),
 }
+
+/// Factor from which [`Grid::PerDecade`] rounds to multiples of the row stride.
+pub const GRID_ROW_ROUNDING_FROM: usize = 64 * row_sums::ROW_STRIDE;
 
 /// Averaging factors from 1 to `kind.max_m(n_phase)` on the given grid, increasing.
 pub fn m_grid(kind: Deviation, n_phase: usize, grid: Grid) -> Result<Vec<usize>> {
@@ -420,7 +459,11 @@ pub fn m_grid(kind: Deviation, n_phase: usize, grid: Grid) -> Result<Vec<usize>>
             }
             let mut i = 0u32;
             loop {
-                let m = 10f64.powf(i as f64 / p as f64).round() as usize;
+                let mut m = 10f64.powf(i as f64 / p as f64).round() as usize;
+                if m >= GRID_ROW_ROUNDING_FROM {
+                    let w = row_sums::ROW_STRIDE;
+                    m = (m + w / 2) / w * w;
+                }
                 if m > max {
                     break;
                 }

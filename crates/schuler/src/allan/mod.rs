@@ -3,6 +3,7 @@
 //!
 //! - [`dev`]: overlapping Allan, modified Allan and overlapping Hadamard deviations of rate
 //!   samples (rad/s, m/s²) or phase data, O(N) per averaging factor `m` (τ = m·dt).
+//! - [`row_sums`]: the cache-friendly evaluation of long factors that are multiples of 1024.
 //! - [`edf`]: equivalent degrees of freedom for chi-squared confidence intervals.
 //! - [`identify`]: the five-term noise model (Q, N, B, K, R) by weighted nonnegative least
 //!   squares, and the slope-line method.
@@ -13,6 +14,7 @@
 pub mod dev;
 pub mod edf;
 pub mod identify;
+pub mod row_sums;
 
 pub use dev::{deviation_from_phase, deviation_from_phase_rows, deviation_from_rate, m_grid, phase_from_rate, Deviation, Grid};
 pub use edf::{edf_greenhall, edf_simple};
