@@ -67,8 +67,8 @@ fn table_3_1_deg_per_root_s_column_is_inconsistent_with_deg_per_root_h() {
 fn white_noise_increment_variance_is_n2_dt() {
     let dt = 0.01;
     let mut m = ImuSpec::ideal();
-    m.gyro.arw_deg_rt_h = 0.5;
-    m.accel.vrw_m_s_rt_h = 0.1;
+    m.gyro.arw_deg_rt_h = vec![0.5; 3];
+    m.accel.vrw_m_s_rt_h = vec![0.1; 3];
     let model = m.to_model().unwrap();
     let n = 100_000;
     let z = vec![0.0; 3 * n];
@@ -89,8 +89,8 @@ fn gauss_markov_variance_and_correlation() {
     let dt = 0.1;
     let (sigma_dph, tau) = (2.0, 1.0);
     let mut m = ImuSpec::ideal();
-    m.gyro.gm_sigma_dph = sigma_dph;
-    m.gyro.gm_tau_s = tau;
+    m.gyro.gm_sigma_dph = vec![sigma_dph; 3];
+    m.gyro.gm_tau_s = vec![tau; 3];
     let model = m.to_model().unwrap();
     let n = 200_000;
     let z = vec![0.0; 3 * n];
@@ -112,7 +112,7 @@ fn random_walk_variance_grows_as_k_qw() {
     // σ_k² = σ_0² + k Q_w with σ_0 = 0, Q_w = K² dt (§3.3.1.3), over R independent runs.
     let dt = 0.01;
     let mut m = ImuSpec::ideal();
-    m.accel.bias_rw_ug_rt_h = 100.0;
+    m.accel.bias_rw_ug_rt_h = vec![100.0; 3];
     let model = m.to_model().unwrap();
     let (n, runs) = (1000, 600);
     let z = vec![0.0; 3 * n];
@@ -240,7 +240,7 @@ fn accumulating_quantization_cumulative_error_bounded_by_half_lsb() {
     let mut s = ImuSpec::ideal();
     s.gyro.quant_mode = QuantKind::Accumulating;
     s.gyro.lsb_urad = 1.0;
-    s.gyro.arw_deg_rt_h = 0.05; // noise so that the input is not a trivial pattern
+    s.gyro.arw_deg_rt_h = vec![0.05; 3]; // noise so that the input is not a trivial pattern
     let q = s.to_model().unwrap();
     s.gyro.quant_mode = QuantKind::None;
     let p = s.to_model().unwrap();
@@ -269,7 +269,7 @@ fn independent_quantization_cumulative_error_variance_grows_linearly() {
     let dt = 0.01;
     let lsb_dps = 0.05;
     let mut s = ImuSpec::ideal();
-    s.gyro.arw_deg_rt_h = 3.0; // σ per sample = 0.5 deg/s ≫ LSB: rounding errors ≈ uniform, independent
+    s.gyro.arw_deg_rt_h = vec![3.0; 3]; // σ per sample = 0.5 deg/s ≫ LSB: rounding errors ≈ uniform, independent
     s.gyro.quant_mode = QuantKind::Independent;
     s.gyro.lsb_dps = lsb_dps;
     let q = s.to_model().unwrap();
@@ -296,11 +296,11 @@ fn independent_quantization_cumulative_error_variance_grows_linearly() {
 
 fn everything_model() -> ImuModel {
     let mut s = preset("tactical-fog").unwrap();
-    s.gyro.gm_sigma_dph = 0.3;
-    s.gyro.gm_tau_s = 20.0;
-    s.gyro.bias_rw_dph_rt_h = 0.01;
+    s.gyro.gm_sigma_dph = vec![0.3; 3];
+    s.gyro.gm_tau_s = vec![20.0; 3];
+    s.gyro.bias_rw_dph_rt_h = vec![0.01; 3];
     s.gyro.harmonics.push(HarmonicSpec { sensor: 2, amplitude: 0.5, freq_hz: 0.7, phase_rad: 1.0 });
-    s.gyro.scale_rw_ppm_rt_h = 5.0;
+    s.gyro.scale_rw_ppm_rt_h = vec![5.0; 3];
     s.gyro.bias_tc_dph_per_k = vec![0.01; 3];
     s.gyro.g2_sens_dph_per_g2 = vec![0.01; 18];
     s.gyro.dead_zone_dph = vec![0.1; 3];
@@ -310,8 +310,8 @@ fn everything_model() -> ImuModel {
     s.accel.hinge_axis = vec![0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0];
     s.accel.hinge_offset_m = vec![0.005; 3];
     s.accel.rate_sens_ug_per_dps = vec![1.0; 9];
-    s.accel.gm_sigma_ug = 30.0;
-    s.accel.gm_tau_s = 5.0;
+    s.accel.gm_sigma_ug = vec![30.0; 3];
+    s.accel.gm_tau_s = vec![5.0; 3];
     s.faults.push(FaultSpec { cluster: SensorKind::Gyro, sensor: 0, kind: FaultSpecKind::BiasStep, t_start_s: 1.0, t_end_s: f64::INFINITY, step: 100.0 });
     s.faults.push(FaultSpec { cluster: SensorKind::Accel, sensor: 1, kind: FaultSpecKind::Dropout, t_start_s: 2.0, t_end_s: 2.5, step: 0.0 });
     s.faults.push(FaultSpec { cluster: SensorKind::Gyro, sensor: 2, kind: FaultSpecKind::Stuck, t_start_s: 3.0, t_end_s: 3.2, step: 0.0 });
@@ -537,16 +537,16 @@ fn dead_zone_asymmetry_nonlinearity_in_the_loop() {
 #[test]
 fn config_rejections_name_the_field() {
     let mut s = ImuSpec::ideal();
-    s.gyro.arw_deg_rt_h = -1.0;
+    s.gyro.arw_deg_rt_h = vec![-1.0; 3];
     assert!(matches!(s.to_model(), Err(Error::OutOfRange { arg: "arw_deg_rt_h", .. })));
     let mut s = ImuSpec::ideal();
-    s.gyro.gm_tau_s = 0.0;
+    s.gyro.gm_tau_s = vec![0.0; 3];
     assert!(matches!(s.to_model(), Err(Error::OutOfRange { arg: "gm_tau_s", .. })));
     let mut s = ImuSpec::ideal();
     s.accel.bias_ug = vec![1.0, 2.0];
     assert!(matches!(s.to_model(), Err(Error::Shape { arg: "bias_ug", .. })));
     let mut s = ImuSpec::ideal();
-    s.gyro.bias_instability_dph = 1.0;
+    s.gyro.bias_instability_dph = vec![1.0; 3];
     s.gyro.flicker_f_hi_hz = 80.0;
     let m = s.to_model().unwrap();
     assert!(matches!(ImuSimulator::new(&m, 0.01, 0), Err(Error::OutOfRange { arg: "flicker_f_hi", .. })));
@@ -573,7 +573,7 @@ fn presets_convert_in_datasheet_units_and_run() {
     let s = preset("table3.1-inertial").unwrap();
     assert!((s.gyro.scale_turn_on_ppm - 10.0).abs() < 1e-9);
     assert!((s.gyro.bias_turn_on_dph - 1e-3).abs() < 1e-15);
-    assert!((s.gyro.arw_deg_rt_h - 10f64.powf(-3.5)).abs() < 1e-15);
+    assert!((s.gyro.arw_deg_rt_h[0] - 10f64.powf(-3.5)).abs() < 1e-15);
 }
 
 #[test]
@@ -590,4 +590,203 @@ fn rates_variant_equals_increments_over_dt() {
     for (x, y) in inc.g.iter().zip(&g).chain(inc.a.iter().zip(&a)) {
         assert!((x / dt - y).abs() <= 1e-12 * y.abs().max(1e-3));
     }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Per-sensor random-noise intensities (issue 4 §1 "per axis").
+
+/// FNV-1a over the little-endian bytes of `words`.
+fn fnv1a(words: impl Iterator<Item = u64>) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for w in words {
+        for b in w.to_le_bytes() {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    h
+}
+
+fn output_hash(spec: &ImuSpec) -> u64 {
+    let model = spec.to_model().unwrap();
+    let dt = 0.01;
+    let (th, dv, _) = motion(500, dt);
+    let o = run(&model, &th, &dv, None, dt, 2024);
+    fnv1a(o.g.iter().chain(&o.a).map(|v| v.to_bits()).chain(o.flags.iter().map(|f| *f as u64)))
+}
+
+#[test]
+fn equal_per_sensor_intensities_reproduce_the_scalar_model_bit_for_bit() {
+    // The hashes were computed by the scalar-field code of main (b6fb3f8) before the
+    // intensities became per sensor, with every scalar below; the per-sensor model with each
+    // scalar repeated N times must draw in the same order and give the same bits.
+    let mut s = preset("tactical-fog").unwrap(); // ARW, VRW, 1/f, accumulating LSB, turn-on draws
+    s.gyro.gm_sigma_dph = vec![0.3; 3];
+    s.gyro.gm_tau_s = vec![20.0; 3];
+    s.gyro.bias_rw_dph_rt_h = vec![0.01; 3];
+    s.gyro.scale_rw_ppm_rt_h = vec![5.0; 3];
+    s.accel.gm_sigma_ug = vec![30.0; 3];
+    s.accel.gm_tau_s = vec![5.0; 3];
+    s.accel.bias_rw_ug_rt_h = vec![50.0; 3];
+    s.accel.scale_rw_ppm_rt_h = vec![3.0; 3];
+    s.turn_on = 2;
+    assert_eq!(output_hash(&s), 0x23bd_16fa_e6c3_0f80, "triad with every process");
+    let mut s = ImuSpec::ideal();
+    s.gyro = GyroSpec::ideal(&cone_axes(5).unwrap()).unwrap();
+    s.gyro.arw_deg_rt_h = vec![0.1; 5];
+    s.gyro.bias_instability_dph = vec![0.5; 5];
+    s.gyro.flicker_f_lo_hz = 0.01;
+    s.gyro.flicker_f_hi_hz = 2.0;
+    s.gyro.gm_sigma_dph = vec![1.0; 5];
+    s.gyro.gm_tau_s = vec![3.0; 5];
+    s.gyro.bias_rw_dph_rt_h = vec![0.2; 5];
+    s.gyro.scale_rw_ppm_rt_h = vec![10.0; 5];
+    s.accel.vrw_m_s_rt_h = vec![0.05; 3];
+    s.accel.bias_instability_ug = vec![40.0; 3];
+    assert_eq!(output_hash(&s), 0x04d3_ae42_b7c2_0796, "5-gyro cone cluster");
+}
+
+#[test]
+fn each_sensor_scales_its_own_white_noise() {
+    // Changing sensor 2's ARW leaves the draws (and so sensors 0 and 1) untouched and scales
+    // sensor 2's output by the ratio of the intensities.
+    let dt = 0.01;
+    let z = vec![0.0; 3 * 1000];
+    let mut s = ImuSpec::ideal();
+    s.gyro.arw_deg_rt_h = vec![0.1, 0.1, 0.1];
+    let a = run(&s.to_model().unwrap(), &z, &z, None, dt, 5);
+    s.gyro.arw_deg_rt_h = vec![0.1, 0.1, 0.4];
+    let b = run(&s.to_model().unwrap(), &z, &z, None, dt, 5);
+    for k in 0..1000 {
+        assert_eq!(a.g[3 * k].to_bits(), b.g[3 * k].to_bits());
+        assert_eq!(a.g[3 * k + 1].to_bits(), b.g[3 * k + 1].to_bits());
+        assert!((b.g[3 * k + 2] - 4.0 * a.g[3 * k + 2]).abs() <= 1e-14 * b.g[3 * k + 2].abs());
+    }
+    // A zero intensity on one sensor: that sensor is noise-free.
+    s.gyro.arw_deg_rt_h = vec![0.1, 0.0, 0.4];
+    let c = run(&s.to_model().unwrap(), &z, &z, None, dt, 5);
+    assert!((0..1000).all(|k| c.g[3 * k + 1] == 0.0));
+    assert!((0..1000).any(|k| c.g[3 * k] != 0.0));
+}
+
+/// Overlapping ADEV of column `col` of an `(n, k)` increment record at `tau_s`, as rates.
+fn adev_of(inc: &[f64], k: usize, col: usize, dt: f64, m: usize) -> f64 {
+    let rate: Vec<f64> = inc.iter().skip(col).step_by(k).map(|v| v / dt).collect();
+    schuler::allan::deviation_from_rate(schuler::allan::Deviation::Allan, &rate, 1, dt, &[m]).unwrap()[0]
+}
+
+#[test]
+fn per_axis_arw_and_vrw_identified_from_one_hour_at_100_hz() {
+    // White rate noise of root-PSD N_i on sensor i: σ_ADEV(τ) = N_i/√τ. Tolerance 5 sd of the
+    // estimate, sd = σ/√(2·EDF) with the NIST SP1065 Table 5 EDF for white FM (alpha = 0).
+    let dt = 0.01;
+    let n = 360_000;
+    let arw = [0.05, 0.3, 2.0]; // deg/√h
+    let vrw = [0.01, 0.08, 0.5]; // m/s/√h
+    let mut s = ImuSpec::ideal();
+    s.gyro.arw_deg_rt_h = arw.to_vec();
+    s.accel.vrw_m_s_rt_h = vrw.to_vec();
+    let z = vec![0.0; 3 * n];
+    let o = run(&s.to_model().unwrap(), &z, &z, None, dt, 17);
+    for m in [10usize, 100, 1000] {
+        let tau = m as f64 * dt;
+        let edf = schuler::allan::edf_simple(0, m, n + 1).unwrap();
+        let tol = 5.0 / (2.0 * edf).sqrt();
+        for i in 0..3 {
+            for (what, inc, truth) in [
+                ("gyro", &o.g, units::deg_rt_h(arw[i]) / tau.sqrt()),
+                ("accel", &o.a, units::m_s_rt_h(vrw[i]) / tau.sqrt()),
+            ] {
+                let est = adev_of(inc, 3, i, dt, m);
+                assert!((est / truth - 1.0).abs() < tol, "{what} {i} at tau {tau} s: adev {est} vs N/sqrt(tau) {truth} (tol {tol})");
+            }
+        }
+    }
+}
+
+#[test]
+fn per_axis_gauss_markov_sigma_and_tau() {
+    let dt = 0.1;
+    let n = 200_000;
+    let (sigma_dph, tau) = ([0.5, 2.0, 0.0], [1.0, 5.0, 100.0]);
+    let mut s = ImuSpec::ideal();
+    s.gyro.gm_sigma_dph = sigma_dph.to_vec();
+    s.gyro.gm_tau_s = tau.to_vec();
+    let z = vec![0.0; 3 * n];
+    let o = run(&s.to_model().unwrap(), &z, &z, None, dt, 23);
+    for i in 0..2 {
+        let sigma = units::dph(sigma_dph[i]);
+        let phi = (-dt / tau[i]).exp();
+        let x: Vec<f64> = o.g.iter().skip(i).step_by(3).map(|v| v / dt).collect();
+        let (mu, v, k) = mean_var(x.iter().copied());
+        let n_eff = k as f64 * (1.0 - phi * phi) / (1.0 + phi * phi);
+        assert_var_close(v, sigma * sigma, n_eff, &format!("Gauss-Markov sensor {i}"));
+        let r1 = x.windows(2).map(|w| (w[0] - mu) * (w[1] - mu)).sum::<f64>() / ((k - 1) as f64 * v);
+        let sd_r1 = ((1.0 - phi * phi) / k as f64).sqrt();
+        assert!((r1 - phi).abs() < 5.0 * sd_r1, "sensor {i}: lag-1 correlation {r1} vs phi {phi}");
+    }
+    assert!(o.g.iter().skip(2).step_by(3).all(|v| *v == 0.0), "sensor 2 has no GM process");
+}
+
+#[test]
+fn per_axis_bias_random_walk_variance_grows_as_k_qw() {
+    let dt = 0.01;
+    let k_ug = [20.0, 200.0, 0.0];
+    let mut s = ImuSpec::ideal();
+    s.accel.bias_rw_ug_rt_h = k_ug.to_vec();
+    let model = s.to_model().unwrap();
+    let (n, runs, k) = (1000, 600, 999usize);
+    let z = vec![0.0; 3 * n];
+    let outs: Vec<Out> = (0..runs).map(|r| run(&model, &z, &z, None, dt, 1000 + r as u64)).collect();
+    for i in 0..3 {
+        let vals: Vec<f64> = outs.iter().map(|o| o.a[3 * k + i] / dt).collect();
+        let (_, v, r) = mean_var(vals.iter().copied());
+        let q = units::ug_rt_h(k_ug[i]);
+        if k_ug[i] > 0.0 {
+            assert_var_close(v, k as f64 * q * q * dt, r as f64, &format!("random walk sensor {i}"));
+        } else {
+            assert_eq!(v, 0.0);
+        }
+    }
+}
+
+#[test]
+fn per_sensor_noise_rejections_name_the_field() {
+    let mut s = ImuSpec::ideal();
+    s.gyro.arw_deg_rt_h = vec![0.1, 0.2];
+    match s.to_model() {
+        Err(Error::Shape { arg: "arw_deg_rt_h", expected, .. }) => assert!(expected.contains('3'), "{expected}"),
+        other => panic!("{other:?}"),
+    }
+    let mut s = ImuSpec::ideal();
+    s.accel.bias_rw_ug_rt_h = vec![1.0, -2.0, 0.0];
+    match s.to_model() {
+        Err(Error::OutOfRange { arg: "bias_rw_ug_rt_h", message }) => assert!(message.contains("sensor 1"), "{message}"),
+        other => panic!("{other:?}"),
+    }
+    let mut s = ImuSpec::ideal();
+    s.accel.vrw_m_s_rt_h = vec![0.1, f64::NAN, 0.1];
+    assert!(matches!(s.to_model(), Err(Error::NonFinite { arg: "vrw_m_s_rt_h", index: 1, .. })));
+    let mut s = ImuSpec::ideal();
+    s.gyro.gm_tau_s = vec![1.0, 1.0, 0.0];
+    assert!(matches!(s.to_model(), Err(Error::OutOfRange { arg: "gm_tau_s", .. })));
+    for field in ["scale_rw_ppm_rt_h", "bias_instability_dph", "gm_sigma_dph", "bias_rw_dph_rt_h"] {
+        let mut s = ImuSpec::ideal();
+        let v = match field {
+            "scale_rw_ppm_rt_h" => &mut s.gyro.scale_rw_ppm_rt_h,
+            "bias_instability_dph" => &mut s.gyro.bias_instability_dph,
+            "gm_sigma_dph" => &mut s.gyro.gm_sigma_dph,
+            _ => &mut s.gyro.bias_rw_dph_rt_h,
+        };
+        v.push(0.0);
+        assert!(matches!(s.to_model(), Err(Error::Shape { arg, .. }) if arg == field), "{field}");
+    }
+    // The SI model checks its own vectors too.
+    let mut m = ImuModel::ideal();
+    m.accel.white = vec![0.0; 2];
+    assert!(matches!(ImuSimulator::new(&m, 0.01, 0), Err(Error::Shape { arg: "white", .. })));
+    let mut m = ImuModel::ideal();
+    m.gyro.gm_sigma = vec![0.0, 1e-5, 0.0];
+    m.gyro.gm_tau = vec![1.0, 0.0, 1.0];
+    assert!(matches!(ImuSimulator::new(&m, 0.01, 0), Err(Error::OutOfRange { arg: "gm_tau", .. })));
 }

@@ -56,7 +56,7 @@ fn table31(sf: (f64, f64), bias: (f64, f64), drift: (f64, f64)) -> ImuSpec {
     let g = &mut s.gyro;
     g.scale_turn_on_ppm = mid(sf.0, sf.1) * 1e6;
     g.bias_turn_on_dph = mid(bias.0, bias.1);
-    g.arw_deg_rt_h = mid(drift.0, drift.1);
+    g.arw_deg_rt_h = vec![mid(drift.0, drift.1); 3];
     g.range_dps = 1e2;
     s
 }
@@ -69,6 +69,8 @@ fn table32(gyro_dph: f64, accel_g: f64) -> ImuSpec {
 }
 
 #[allow(clippy::too_many_arguments)]
+/// The typical IMUs are triads of equal sensors: every per-sensor noise intensity is one value
+/// repeated three times (the Python layer shows it as that scalar).
 fn typical(
     g: (f64, f64, f64, f64, f64, f64, f64), // turn-on bias dph, instability dph, ARW, SF ppm, mis µrad, range dps, g-sens dph/g
     a: (f64, f64, f64, f64, f64, f64),      // turn-on bias µg, instability µg, VRW, SF ppm, mis µrad, range g
@@ -79,21 +81,21 @@ fn typical(
     let mut s = ImuSpec::ideal();
     let gy: &mut GyroSpec = &mut s.gyro;
     gy.bias_turn_on_dph = g.0;
-    gy.bias_instability_dph = g.1;
-    gy.arw_deg_rt_h = g.2;
+    gy.bias_instability_dph = vec![g.1; 3];
+    gy.arw_deg_rt_h = vec![g.2; 3];
     gy.scale_turn_on_ppm = g.3;
     gy.misalignment_turn_on_urad = g.4;
     gy.range_dps = g.5;
     gy.g_sens_dph_per_g = vec![g.6, 0.0, 0.0, 0.0, g.6, 0.0, 0.0, 0.0, g.6];
-    gy.bias_rw_dph_rt_h = rrw_dph_rt_h;
+    gy.bias_rw_dph_rt_h = vec![rrw_dph_rt_h; 3];
     let ac: &mut AccelSpec = &mut s.accel;
     ac.bias_turn_on_ug = a.0;
-    ac.bias_instability_ug = a.1;
-    ac.vrw_m_s_rt_h = a.2;
+    ac.bias_instability_ug = vec![a.1; 3];
+    ac.vrw_m_s_rt_h = vec![a.2; 3];
     ac.scale_turn_on_ppm = a.3;
     ac.misalignment_turn_on_urad = a.4;
     ac.range_g = a.5;
-    ac.bias_rw_ug_rt_h = arw_ug_rt_h;
+    ac.bias_rw_ug_rt_h = vec![arw_ug_rt_h; 3];
     gy.quant_mode = quant.0;
     ac.quant_mode = quant.0;
     match quant.0 {

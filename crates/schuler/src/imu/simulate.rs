@@ -17,7 +17,7 @@
 //!
 //! then the increment `y·dt` is quantized ([`QuantMode`]) and faults override it. Noise is
 //! drawn in a fixed order (gyros then accels, per sensor: SF drift, GM, RW, 1/f, white; only
-//! the active processes draw), so the output depends only on the seed and the global sample
+//! the processes active on that sensor draw, each with that sensor's intensity), so the output depends only on the seed and the global sample
 //! index: processing in chunks gives bit-identical results to one call.
 
 use super::cluster::expect_len;
@@ -44,6 +44,9 @@ pub struct HarmonicTerm {
 
 /// Error model of one cluster of `N` sensors of one kind, in SI units (rates: rad/s for gyros,
 /// m/s² for accelerometers). Per-sensor vectors have length `N`; matrices are row-major.
+/// The random-noise intensities (`white`, `gm_sigma`, `gm_tau`, `bias_rw`, `flicker_b`,
+/// `scale_rw`) are per sensor too: sensor `i` draws its own processes with entry `i`; the
+/// 1/f band (`flicker_f_lo`, `flicker_f_hi`) is one per cluster.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SensorModel {
     /// `M` of Eq. 3.1 (N×3): row `i` maps the body-frame input to sensor `i`.
@@ -60,16 +63,16 @@ pub struct SensorModel {
     pub dead_zone: Vec<f64>,
     /// Output range (rate units; `f64::INFINITY` for none).
     pub range: f64,
-    /// White-noise root-PSD `N` (rate units/√Hz; the ARW or VRW).
-    pub white: f64,
-    /// Gauss–Markov bias standard deviation (rate units).
-    pub gm_sigma: f64,
-    /// Gauss–Markov correlation time, s.
-    pub gm_tau: f64,
-    /// Bias random walk intensity (rate units/√s).
-    pub bias_rw: f64,
-    /// 1/f coefficient `B` (rate units): one-sided PSD `B²/(π f)` in the band (IEEE 952 bias instability).
-    pub flicker_b: f64,
+    /// White-noise root-PSD `N` (N, rate units/√Hz; the ARW or VRW).
+    pub white: Vec<f64>,
+    /// Gauss–Markov bias standard deviation (N, rate units).
+    pub gm_sigma: Vec<f64>,
+    /// Gauss–Markov correlation time (N, s).
+    pub gm_tau: Vec<f64>,
+    /// Bias random walk intensity (N, rate units/√s).
+    pub bias_rw: Vec<f64>,
+    /// 1/f coefficient `B` (N, rate units): one-sided PSD `B²/(π f)` in the band (IEEE 952 bias instability).
+    pub flicker_b: Vec<f64>,
     /// Lower edge of the 1/f band, Hz.
     pub flicker_f_lo: f64,
     /// Upper edge of the 1/f band, Hz.
@@ -98,8 +101,8 @@ pub struct SensorModel {
     pub hinge_offset: Vec<f64>,
     /// Turn-on calibration-error standard deviations (Eq. 3.9).
     pub turn_on: TurnOnSpec,
-    /// In-run scale-factor random walk intensity (1/√s).
-    pub scale_rw: f64,
+    /// In-run scale-factor random walk intensity (N, 1/√s).
+    pub scale_rw: Vec<f64>,
 }
 
 impl SensorModel {
@@ -114,11 +117,11 @@ impl SensorModel {
             k3: vec![0.0; n],
             dead_zone: vec![0.0; n],
             range: f64::INFINITY,
-            white: 0.0,
-            gm_sigma: 0.0,
-            gm_tau: 1.0,
-            bias_rw: 0.0,
-            flicker_b: 0.0,
+            white: vec![0.0; n],
+            gm_sigma: vec![0.0; n],
+            gm_tau: vec![1.0; n],
+            bias_rw: vec![0.0; n],
+            flicker_b: vec![0.0; n],
             flicker_f_lo: 1e-3,
             flicker_f_hi: 1.0,
             harmonics: Vec::new(),
@@ -132,7 +135,7 @@ impl SensorModel {
             hinge_axis: vec![0.0; 3 * n],
             hinge_offset: vec![0.0; n],
             turn_on: TurnOnSpec::default(),
-            scale_rw: 0.0,
+            scale_rw: vec![0.0; n],
         })
     }
 
@@ -175,13 +178,23 @@ impl SensorModel {
         }
         check_finite("m", &self.m)?;
         check_finite("bias", &self.bias)?;
+        for (arg, v) in [
+            ("white", &self.white),
+            ("gm_sigma", &self.gm_sigma),
+            ("gm_tau", &self.gm_tau),
+            ("bias_rw", &self.bias_rw),
+            ("flicker_b", &self.flicker_b),
+            ("scale_rw", &self.scale_rw),
+        ] {
+            expect_len(arg, v, n)?;
+            if arg != "gm_tau" {
+                for (i, x) in v.iter().enumerate() {
+                    nonneg(arg, &format!("{name} sensor {i}"), *x)?;
+                }
+            }
+        }
         let t = &self.turn_on;
         for (arg, v) in [
-            ("white", self.white),
-            ("gm_sigma", self.gm_sigma),
-            ("bias_rw", self.bias_rw),
-            ("flicker_b", self.flicker_b),
-            ("scale_rw", self.scale_rw),
             ("turn_on.bias0", t.bias0),
             ("turn_on.bias_delta", t.bias_delta),
             ("turn_on.scale0", t.scale0),
@@ -197,10 +210,12 @@ impl SensorModel {
         if self.range.is_nan() || self.range <= 0.0 {
             return Err(range_err("range", name, "must be > 0 (use infinity for no limit)"));
         }
-        if self.gm_sigma > 0.0 && !(self.gm_tau > 0.0 && self.gm_tau.is_finite()) {
-            return Err(range_err("gm_tau", name, &format!("correlation time must be > 0 s, got {}", self.gm_tau)));
+        for (i, (s, tau)) in self.gm_sigma.iter().zip(&self.gm_tau).enumerate() {
+            if *s > 0.0 && !(*tau > 0.0 && tau.is_finite()) {
+                return Err(range_err("gm_tau", name, &format!("sensor {i}: correlation time must be > 0 s, got {tau}")));
+            }
         }
-        if self.flicker_b > 0.0 {
+        if self.flicker_b.iter().any(|b| *b > 0.0) {
             let (lo, hi) = (self.flicker_f_lo, self.flicker_f_hi);
             if !(lo > 0.0 && hi > lo && hi.is_finite()) {
                 return Err(range_err("flicker_f_lo", name, &format!("need 0 < f_lo < f_hi, got [{lo}, {hi}] Hz")));
@@ -268,6 +283,7 @@ impl ImuModel {
 
 #[derive(Clone, Debug)]
 struct SensorState {
+    white_sd: f64,
     gm: Option<GaussMarkov>,
     rw: RandomWalk,
     srw: RandomWalk,
@@ -280,7 +296,6 @@ struct SensorState {
 struct ClusterSim {
     model: SensorModel,
     states: Vec<SensorState>,
-    white_sd: f64,
     faults: Vec<Fault>,
 }
 
@@ -291,13 +306,16 @@ impl ClusterSim {
         let stream = if kind == SensorKind::Gyro { 1 } else { 2 };
         let mut trng = NormalRng::new(seed, stream);
         apply_turn_on(&model.turn_on, turn_on, &mut model.m, &mut model.bias, &mut trng);
+        // Sensor by sensor, the GM start draw before the flicker start draws: the order (and so
+        // the output of a configuration with equal intensities) is that of the scalar model.
         let states = (0..model.n())
-            .map(|_| SensorState {
-                gm: (model.gm_sigma > 0.0).then(|| GaussMarkov::new(model.gm_sigma, model.gm_tau, dt, rng)),
-                rw: RandomWalk::new(model.bias_rw, dt),
-                srw: RandomWalk::new(model.scale_rw, dt),
-                flicker: (model.flicker_b > 0.0)
-                    .then(|| Flicker::new(model.flicker_b, model.flicker_f_lo, model.flicker_f_hi, dt, rng)),
+            .map(|i| SensorState {
+                white_sd: model.white[i] / dt.sqrt(),
+                gm: (model.gm_sigma[i] > 0.0).then(|| GaussMarkov::new(model.gm_sigma[i], model.gm_tau[i], dt, rng)),
+                rw: RandomWalk::new(model.bias_rw[i], dt),
+                srw: RandomWalk::new(model.scale_rw[i], dt),
+                flicker: (model.flicker_b[i] > 0.0)
+                    .then(|| Flicker::new(model.flicker_b[i], model.flicker_f_lo, model.flicker_f_hi, dt, rng)),
                 acc: Accumulator::default(),
                 last_out: 0.0,
             })
@@ -307,8 +325,7 @@ impl ClusterSim {
         if let Some(f) = faults.iter().find(|f| f.sensor >= n) {
             return Err(Error::OutOfRange { arg: "faults.sensor", message: format!("index {} >= {n} sensors", f.sensor) });
         }
-        let white_sd = model.white / dt.sqrt();
-        Ok(ClusterSim { model, states, white_sd, faults })
+        Ok(ClusterSim { model, states, faults })
     }
 
     /// One sample of the whole cluster: writes N increments and N flags.
@@ -349,8 +366,8 @@ impl ClusterSim {
             if let Some(fl) = st.flicker.as_mut() {
                 y += fl.step(rng);
             }
-            if self.white_sd > 0.0 {
-                y += self.white_sd * rng.normal();
+            if st.white_sd > 0.0 {
+                y += st.white_sd * rng.normal();
             }
             for h in md.harmonics.iter().filter(|h| h.sensor == i) {
                 y += harmonic_average(h.amplitude, h.freq_hz, h.phase, t, dt);

@@ -6,6 +6,10 @@
 //! - `*_turn_on_*` are the `√P_0` and `*_turn_on_delta_*` the `√ΔP` of Eq. 3.9;
 //! - `bias_instability_*` is the 1/f coefficient `B` (two-sided PSD `B²/(2π f)`, one-sided `B²/(π f)`, Allan floor `0.664 B`, over
 //!   `[flicker_f_lo_hz, flicker_f_hi_hz]`);
+//! - the random-noise intensities (`arw_deg_rt_h`/`vrw_m_s_rt_h`, `bias_instability_*`,
+//!   `gm_sigma_*`, `gm_tau_s`, `bias_rw_*`, `scale_rw_ppm_rt_h`) have one entry per sensor
+//!   (`vec![x; n]` for a cluster of equal sensors; the Python/TOML layer broadcasts a scalar);
+//!   the 1/f band `[flicker_f_lo_hz, flicker_f_hi_hz]` is one per cluster;
 //! - the gyro nonlinearity `k2_ppm_per_dps` is the relative error per deg/s of input
 //!   (`y = s (1 + k2 s)` with `s` in deg/s), the accelerometer `k2_ug_per_g2` the usual
 //!   second-order coefficient (`y = s + k2 s²`, µg per g²).
@@ -64,20 +68,20 @@ pub struct GyroSpec {
     pub dead_zone_dph: Vec<f64>,
     /// Input range, deg/s (infinity for none).
     pub range_dps: f64,
-    /// Angle random walk, deg/√h.
-    pub arw_deg_rt_h: f64,
-    /// Bias instability (1/f coefficient B), deg/h.
-    pub bias_instability_dph: f64,
+    /// Angle random walk, deg/√h (N).
+    pub arw_deg_rt_h: Vec<f64>,
+    /// Bias instability (1/f coefficient B), deg/h (N).
+    pub bias_instability_dph: Vec<f64>,
     /// 1/f band lower edge, Hz.
     pub flicker_f_lo_hz: f64,
     /// 1/f band upper edge, Hz.
     pub flicker_f_hi_hz: f64,
-    /// Gauss–Markov bias σ, deg/h.
-    pub gm_sigma_dph: f64,
-    /// Gauss–Markov correlation time, s.
-    pub gm_tau_s: f64,
-    /// Bias (rate) random walk, deg/h/√h.
-    pub bias_rw_dph_rt_h: f64,
+    /// Gauss–Markov bias σ, deg/h (N).
+    pub gm_sigma_dph: Vec<f64>,
+    /// Gauss–Markov correlation time, s (N).
+    pub gm_tau_s: Vec<f64>,
+    /// Bias (rate) random walk, deg/h/√h (N).
+    pub bias_rw_dph_rt_h: Vec<f64>,
     /// Harmonic terms (amplitude in deg/h).
     pub harmonics: Vec<HarmonicSpec>,
     /// Digitization.
@@ -108,8 +112,8 @@ pub struct GyroSpec {
     pub misalignment_turn_on_urad: f64,
     /// Misalignment change per turn-on, µrad.
     pub misalignment_turn_on_delta_urad: f64,
-    /// In-run scale-factor random walk, ppm/√h.
-    pub scale_rw_ppm_rt_h: f64,
+    /// In-run scale-factor random walk, ppm/√h (N).
+    pub scale_rw_ppm_rt_h: Vec<f64>,
 }
 
 /// Accelerometer cluster specification in datasheet units (see [`GyroSpec`]).
@@ -133,20 +137,20 @@ pub struct AccelSpec {
     pub dead_zone_ug: Vec<f64>,
     /// Input range, g (infinity for none).
     pub range_g: f64,
-    /// Velocity random walk, m/s/√h.
-    pub vrw_m_s_rt_h: f64,
-    /// Bias instability (1/f coefficient B), µg.
-    pub bias_instability_ug: f64,
+    /// Velocity random walk, m/s/√h (N).
+    pub vrw_m_s_rt_h: Vec<f64>,
+    /// Bias instability (1/f coefficient B), µg (N).
+    pub bias_instability_ug: Vec<f64>,
     /// 1/f band lower edge, Hz.
     pub flicker_f_lo_hz: f64,
     /// 1/f band upper edge, Hz.
     pub flicker_f_hi_hz: f64,
-    /// Gauss–Markov bias σ, µg.
-    pub gm_sigma_ug: f64,
-    /// Gauss–Markov correlation time, s.
-    pub gm_tau_s: f64,
-    /// Bias random walk, µg/√h.
-    pub bias_rw_ug_rt_h: f64,
+    /// Gauss–Markov bias σ, µg (N).
+    pub gm_sigma_ug: Vec<f64>,
+    /// Gauss–Markov correlation time, s (N).
+    pub gm_tau_s: Vec<f64>,
+    /// Bias random walk, µg/√h (N).
+    pub bias_rw_ug_rt_h: Vec<f64>,
     /// Harmonic terms (amplitude in µg).
     pub harmonics: Vec<HarmonicSpec>,
     /// Digitization.
@@ -181,8 +185,8 @@ pub struct AccelSpec {
     pub misalignment_turn_on_urad: f64,
     /// Misalignment change per turn-on, µrad.
     pub misalignment_turn_on_delta_urad: f64,
-    /// In-run scale-factor random walk, ppm/√h.
-    pub scale_rw_ppm_rt_h: f64,
+    /// In-run scale-factor random walk, ppm/√h (N).
+    pub scale_rw_ppm_rt_h: Vec<f64>,
 }
 
 /// What a configured fault does.
@@ -240,13 +244,13 @@ impl GyroSpec {
         Ok(GyroSpec {
             axes: axes.to_vec(), bias_dph: z(1), scale_factor_ppm: z(1), misalignment_urad: z(3),
             asymmetry_ppm: z(1), k2_ppm_per_dps: z(1), k3_ppm_per_dps2: z(1), dead_zone_dph: z(1),
-            range_dps: f64::INFINITY, arw_deg_rt_h: 0.0, bias_instability_dph: 0.0,
-            flicker_f_lo_hz: 1e-3, flicker_f_hi_hz: 1.0, gm_sigma_dph: 0.0, gm_tau_s: 100.0,
-            bias_rw_dph_rt_h: 0.0, harmonics: Vec::new(), quant_mode: QuantKind::None, lsb_urad: 0.0,
+            range_dps: f64::INFINITY, arw_deg_rt_h: z(1), bias_instability_dph: z(1),
+            flicker_f_lo_hz: 1e-3, flicker_f_hi_hz: 1.0, gm_sigma_dph: z(1), gm_tau_s: vec![100.0; n],
+            bias_rw_dph_rt_h: z(1), harmonics: Vec::new(), quant_mode: QuantKind::None, lsb_urad: 0.0,
             lsb_dps: 0.0, bias_tc_dph_per_k: z(1), scale_tc_ppm_per_k: z(1), temp_ref_c: 25.0,
             g_sens_dph_per_g: z(3), g2_sens_dph_per_g2: z(6), bias_turn_on_dph: 0.0,
             bias_turn_on_delta_dph: 0.0, scale_turn_on_ppm: 0.0, scale_turn_on_delta_ppm: 0.0,
-            misalignment_turn_on_urad: 0.0, misalignment_turn_on_delta_urad: 0.0, scale_rw_ppm_rt_h: 0.0,
+            misalignment_turn_on_urad: 0.0, misalignment_turn_on_delta_urad: 0.0, scale_rw_ppm_rt_h: z(1),
         })
     }
 
@@ -265,19 +269,23 @@ impl GyroSpec {
             shape(arg, v, w, n)?;
         }
         for (arg, v) in [
-            ("range_dps", self.range_dps), ("arw_deg_rt_h", self.arw_deg_rt_h),
-            ("bias_instability_dph", self.bias_instability_dph), ("gm_sigma_dph", self.gm_sigma_dph),
-            ("gm_tau_s", self.gm_tau_s), ("bias_rw_dph_rt_h", self.bias_rw_dph_rt_h), ("lsb_urad", self.lsb_urad),
+            ("arw_deg_rt_h", &self.arw_deg_rt_h), ("bias_instability_dph", &self.bias_instability_dph),
+            ("gm_sigma_dph", &self.gm_sigma_dph), ("gm_tau_s", &self.gm_tau_s),
+            ("bias_rw_dph_rt_h", &self.bias_rw_dph_rt_h), ("scale_rw_ppm_rt_h", &self.scale_rw_ppm_rt_h),
+        ] {
+            per_sensor_nonneg(arg, v, n)?;
+        }
+        for (arg, v) in [
+            ("range_dps", self.range_dps), ("lsb_urad", self.lsb_urad),
             ("lsb_dps", self.lsb_dps), ("bias_turn_on_dph", self.bias_turn_on_dph),
             ("bias_turn_on_delta_dph", self.bias_turn_on_delta_dph), ("scale_turn_on_ppm", self.scale_turn_on_ppm),
             ("scale_turn_on_delta_ppm", self.scale_turn_on_delta_ppm),
             ("misalignment_turn_on_urad", self.misalignment_turn_on_urad),
             ("misalignment_turn_on_delta_urad", self.misalignment_turn_on_delta_urad),
-            ("scale_rw_ppm_rt_h", self.scale_rw_ppm_rt_h),
         ] {
             nonneg(arg, v)?;
         }
-        positive("gm_tau_s", self.gm_tau_s)?;
+        positive_each("gm_tau_s", &self.gm_tau_s)?;
         let mut m = SensorModel::ideal(&self.axes)?;
         m.m = super::cluster::build_m(&self.axes, &map(&self.scale_factor_ppm, u::ppm), &map(&self.misalignment_urad, u::urad))?;
         m.bias = map(&self.bias_dph, u::dph);
@@ -286,13 +294,13 @@ impl GyroSpec {
         m.k3 = map(&self.k3_ppm_per_dps2, |x| u::ppm(x) / (DEG * DEG));
         m.dead_zone = map(&self.dead_zone_dph, u::dph);
         m.range = u::dps(self.range_dps);
-        m.white = u::deg_rt_h(self.arw_deg_rt_h);
-        m.flicker_b = u::dph(self.bias_instability_dph);
+        m.white = map(&self.arw_deg_rt_h, u::deg_rt_h);
+        m.flicker_b = map(&self.bias_instability_dph, u::dph);
         m.flicker_f_lo = self.flicker_f_lo_hz;
         m.flicker_f_hi = self.flicker_f_hi_hz;
-        m.gm_sigma = u::dph(self.gm_sigma_dph);
-        m.gm_tau = self.gm_tau_s;
-        m.bias_rw = u::dph_rt_h(self.bias_rw_dph_rt_h);
+        m.gm_sigma = map(&self.gm_sigma_dph, u::dph);
+        m.gm_tau = self.gm_tau_s.clone();
+        m.bias_rw = map(&self.bias_rw_dph_rt_h, u::dph_rt_h);
         m.harmonics = harmonics(&self.harmonics, u::dph);
         m.quant = quant(self.quant_mode, u::urad(self.lsb_urad), u::dps(self.lsb_dps))?;
         m.bias_tc = map(&self.bias_tc_dph_per_k, u::dph);
@@ -305,7 +313,7 @@ impl GyroSpec {
             scale0: u::ppm(self.scale_turn_on_ppm), scale_delta: u::ppm(self.scale_turn_on_delta_ppm),
             mis0: u::urad(self.misalignment_turn_on_urad), mis_delta: u::urad(self.misalignment_turn_on_delta_urad),
         };
-        m.scale_rw = u::ppm_rt_h(self.scale_rw_ppm_rt_h);
+        m.scale_rw = map(&self.scale_rw_ppm_rt_h, u::ppm_rt_h);
         Ok(m)
     }
 }
@@ -322,13 +330,13 @@ impl AccelSpec {
         Ok(AccelSpec {
             axes: axes.to_vec(), bias_ug: z(1), scale_factor_ppm: z(1), misalignment_urad: z(3),
             asymmetry_ppm: z(1), k2_ug_per_g2: z(1), k3_ug_per_g3: z(1), dead_zone_ug: z(1),
-            range_g: f64::INFINITY, vrw_m_s_rt_h: 0.0, bias_instability_ug: 0.0, flicker_f_lo_hz: 1e-3,
-            flicker_f_hi_hz: 1.0, gm_sigma_ug: 0.0, gm_tau_s: 100.0, bias_rw_ug_rt_h: 0.0,
+            range_g: f64::INFINITY, vrw_m_s_rt_h: z(1), bias_instability_ug: z(1), flicker_f_lo_hz: 1e-3,
+            flicker_f_hi_hz: 1.0, gm_sigma_ug: z(1), gm_tau_s: vec![100.0; n], bias_rw_ug_rt_h: z(1),
             harmonics: Vec::new(), quant_mode: QuantKind::None, lsb_mm_s: 0.0, lsb_ug: 0.0,
             bias_tc_ug_per_k: z(1), scale_tc_ppm_per_k: z(1), temp_ref_c: 25.0, rate_sens_ug_per_dps: z(3),
             lever_arm_m: z(3), hinge_axis: z(3), hinge_offset_m: z(1), bias_turn_on_ug: 0.0,
             bias_turn_on_delta_ug: 0.0, scale_turn_on_ppm: 0.0, scale_turn_on_delta_ppm: 0.0,
-            misalignment_turn_on_urad: 0.0, misalignment_turn_on_delta_urad: 0.0, scale_rw_ppm_rt_h: 0.0,
+            misalignment_turn_on_urad: 0.0, misalignment_turn_on_delta_urad: 0.0, scale_rw_ppm_rt_h: z(1),
         })
     }
 
@@ -348,19 +356,23 @@ impl AccelSpec {
             shape(arg, v, w, n)?;
         }
         for (arg, v) in [
-            ("range_g", self.range_g), ("vrw_m_s_rt_h", self.vrw_m_s_rt_h),
-            ("bias_instability_ug", self.bias_instability_ug), ("gm_sigma_ug", self.gm_sigma_ug),
-            ("gm_tau_s", self.gm_tau_s), ("bias_rw_ug_rt_h", self.bias_rw_ug_rt_h), ("lsb_mm_s", self.lsb_mm_s),
+            ("vrw_m_s_rt_h", &self.vrw_m_s_rt_h), ("bias_instability_ug", &self.bias_instability_ug),
+            ("gm_sigma_ug", &self.gm_sigma_ug), ("gm_tau_s", &self.gm_tau_s),
+            ("bias_rw_ug_rt_h", &self.bias_rw_ug_rt_h), ("scale_rw_ppm_rt_h", &self.scale_rw_ppm_rt_h),
+        ] {
+            per_sensor_nonneg(arg, v, n)?;
+        }
+        for (arg, v) in [
+            ("range_g", self.range_g), ("lsb_mm_s", self.lsb_mm_s),
             ("lsb_ug", self.lsb_ug), ("bias_turn_on_ug", self.bias_turn_on_ug),
             ("bias_turn_on_delta_ug", self.bias_turn_on_delta_ug), ("scale_turn_on_ppm", self.scale_turn_on_ppm),
             ("scale_turn_on_delta_ppm", self.scale_turn_on_delta_ppm),
             ("misalignment_turn_on_urad", self.misalignment_turn_on_urad),
             ("misalignment_turn_on_delta_urad", self.misalignment_turn_on_delta_urad),
-            ("scale_rw_ppm_rt_h", self.scale_rw_ppm_rt_h),
         ] {
             nonneg(arg, v)?;
         }
-        positive("gm_tau_s", self.gm_tau_s)?;
+        positive_each("gm_tau_s", &self.gm_tau_s)?;
         let mut m = SensorModel::ideal(&self.axes)?;
         m.m = super::cluster::build_m(&self.axes, &map(&self.scale_factor_ppm, u::ppm), &map(&self.misalignment_urad, u::urad))?;
         m.bias = map(&self.bias_ug, u::ug);
@@ -369,13 +381,13 @@ impl AccelSpec {
         m.k3 = map(&self.k3_ug_per_g3, |x| u::ug(x) / (G0 * G0 * G0));
         m.dead_zone = map(&self.dead_zone_ug, u::ug);
         m.range = u::g(self.range_g);
-        m.white = u::m_s_rt_h(self.vrw_m_s_rt_h);
-        m.flicker_b = u::ug(self.bias_instability_ug);
+        m.white = map(&self.vrw_m_s_rt_h, u::m_s_rt_h);
+        m.flicker_b = map(&self.bias_instability_ug, u::ug);
         m.flicker_f_lo = self.flicker_f_lo_hz;
         m.flicker_f_hi = self.flicker_f_hi_hz;
-        m.gm_sigma = u::ug(self.gm_sigma_ug);
-        m.gm_tau = self.gm_tau_s;
-        m.bias_rw = u::ug_rt_h(self.bias_rw_ug_rt_h);
+        m.gm_sigma = map(&self.gm_sigma_ug, u::ug);
+        m.gm_tau = self.gm_tau_s.clone();
+        m.bias_rw = map(&self.bias_rw_ug_rt_h, u::ug_rt_h);
         m.harmonics = harmonics(&self.harmonics, u::ug);
         m.quant = quant(self.quant_mode, u::mm_s(self.lsb_mm_s), u::ug(self.lsb_ug))?;
         m.bias_tc = map(&self.bias_tc_ug_per_k, u::ug);
@@ -390,7 +402,7 @@ impl AccelSpec {
             scale0: u::ppm(self.scale_turn_on_ppm), scale_delta: u::ppm(self.scale_turn_on_delta_ppm),
             mis0: u::urad(self.misalignment_turn_on_urad), mis_delta: u::urad(self.misalignment_turn_on_delta_urad),
         };
-        m.scale_rw = u::ppm_rt_h(self.scale_rw_ppm_rt_h);
+        m.scale_rw = map(&self.scale_rw_ppm_rt_h, u::ppm_rt_h);
         Ok(m)
     }
 }
@@ -463,6 +475,22 @@ fn nonneg(arg: &'static str, v: f64) -> Result<()> {
         Ok(())
     } else {
         Err(Error::OutOfRange { arg, message: format!("must be >= 0, got {v}") })
+    }
+}
+
+/// A per-sensor noise intensity: `n` values (one per sensor), each finite and >= 0.
+fn per_sensor_nonneg(arg: &'static str, v: &[f64], n: usize) -> Result<()> {
+    shape(arg, v, 1, n)?;
+    match v.iter().position(|x| !(*x >= 0.0)) {
+        Some(i) => Err(Error::OutOfRange { arg, message: format!("must be >= 0, got {} for sensor {i}", v[i]) }),
+        None => Ok(()),
+    }
+}
+
+fn positive_each(arg: &'static str, v: &[f64]) -> Result<()> {
+    match v.iter().position(|x| !(*x > 0.0 && x.is_finite())) {
+        Some(i) => Err(Error::OutOfRange { arg, message: format!("must be > 0, got {} for sensor {i}", v[i]) }),
+        None => Ok(()),
     }
 }
 
