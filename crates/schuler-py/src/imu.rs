@@ -76,13 +76,32 @@ fn harmonics_to<'py>(py: Python<'py>, h: &[HarmonicSpec]) -> PyResult<Bound<'py,
     Ok(l)
 }
 
-/// Generates `from_dict`/`to_dict` for a cluster spec: scalars, per-sensor vectors and
-/// (n, width) matrices by field name, plus `harmonics` and `quant_mode`. Unknown keys are
-/// refused by name; missing keys keep the error-free default.
+/// A per-sensor noise intensity from Python: a float (the same for all `n` sensors) or a list
+/// of floats (one per sensor; the core checks the length and names the field).
+fn per_sensor(arg: &str, v: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<f64>> {
+    if let Ok(x) = v.extract::<f64>() {
+        return Ok(vec![x; n]);
+    }
+    v.extract().map_err(|_| bad(arg, "a float or a list of floats (one per sensor)"))
+}
+
+/// The Python form of a per-sensor intensity: the scalar when all sensors share it (so preset
+/// dicts stay scalar and broadcast over a cluster of another size), else the list.
+fn per_sensor_to_py<'py>(py: Python<'py>, v: &[f64]) -> PyResult<Bound<'py, PyAny>> {
+    match v.split_first() {
+        Some((first, rest)) if rest.iter().all(|x| x.to_bits() == first.to_bits()) => Ok(first.into_pyobject(py)?.into_any()),
+        _ => Ok(PyList::new(py, v)?.into_any()),
+    }
+}
+
+/// Generates `from_dict`/`to_dict` for a cluster spec: scalars, per-sensor vectors,
+/// per-sensor noise intensities (scalar or list), and (n, width) matrices by field name, plus
+/// `harmonics` and `quant_mode`. Unknown keys are refused by name; missing keys keep the
+/// error-free default.
 macro_rules! spec_dict {
-    ($ty:ident, $from:ident, $to:ident, [$($s:ident),*], [$($v:ident),*], [$($m:ident : $w:expr),*]) => {
+    ($ty:ident, $from:ident, $to:ident, [$($s:ident),*], [$($v:ident),*], [$($p:ident),*], [$($m:ident : $w:expr),*]) => {
         fn $from(d: &Bound<'_, PyDict>) -> PyResult<$ty> {
-            let known: &[&str] = &[$(stringify!($s),)* $(stringify!($v),)* $(stringify!($m),)* "harmonics", "quant_mode"];
+            let known: &[&str] = &[$(stringify!($s),)* $(stringify!($v),)* $(stringify!($p),)* $(stringify!($m),)* "harmonics", "quant_mode"];
             for k in d.keys() {
                 let k: String = k.extract()?;
                 if !known.contains(&k.as_str()) {
@@ -102,6 +121,10 @@ macro_rules! spec_dict {
             $( if let Some(v) = d.get_item(stringify!($m))? {
                 s.$m = flatten(stringify!($m), &v, $w)?;
             } )*
+            let n = s.axes.len() / 3;
+            $( if let Some(v) = d.get_item(stringify!($p))? {
+                s.$p = per_sensor(stringify!($p), &v, n)?;
+            } )*
             if let Some(v) = d.get_item("harmonics")? {
                 s.harmonics = harmonics_from(&v)?;
             }
@@ -115,6 +138,7 @@ macro_rules! spec_dict {
             let d = PyDict::new(py);
             $( d.set_item(stringify!($s), s.$s)?; )*
             $( d.set_item(stringify!($v), s.$v.clone())?; )*
+            $( d.set_item(stringify!($p), per_sensor_to_py(py, &s.$p)?)?; )*
             $( d.set_item(stringify!($m), s.$m.chunks($w).map(|c| c.to_vec()).collect::<Vec<_>>())?; )*
             d.set_item("harmonics", harmonics_to(py, &s.harmonics)?)?;
             d.set_item("quant_mode", quant_name(s.quant_mode))?;
@@ -124,19 +148,20 @@ macro_rules! spec_dict {
 }
 
 spec_dict!(GyroSpec, gyro_from_dict, gyro_to_dict,
-    [range_dps, arw_deg_rt_h, bias_instability_dph, flicker_f_lo_hz, flicker_f_hi_hz, gm_sigma_dph, gm_tau_s,
-     bias_rw_dph_rt_h, lsb_urad, lsb_dps, temp_ref_c, bias_turn_on_dph, bias_turn_on_delta_dph, scale_turn_on_ppm,
-     scale_turn_on_delta_ppm, misalignment_turn_on_urad, misalignment_turn_on_delta_urad, scale_rw_ppm_rt_h],
+    [range_dps, flicker_f_lo_hz, flicker_f_hi_hz, lsb_urad, lsb_dps, temp_ref_c, bias_turn_on_dph,
+     bias_turn_on_delta_dph, scale_turn_on_ppm, scale_turn_on_delta_ppm, misalignment_turn_on_urad,
+     misalignment_turn_on_delta_urad],
     [bias_dph, scale_factor_ppm, asymmetry_ppm, k2_ppm_per_dps, k3_ppm_per_dps2, dead_zone_dph, bias_tc_dph_per_k,
      scale_tc_ppm_per_k],
+    [arw_deg_rt_h, bias_instability_dph, gm_sigma_dph, gm_tau_s, bias_rw_dph_rt_h, scale_rw_ppm_rt_h],
     [axes: 3, misalignment_urad: 3, g_sens_dph_per_g: 3, g2_sens_dph_per_g2: 6]);
 
 spec_dict!(AccelSpec, accel_from_dict, accel_to_dict,
-    [range_g, vrw_m_s_rt_h, bias_instability_ug, flicker_f_lo_hz, flicker_f_hi_hz, gm_sigma_ug, gm_tau_s,
-     bias_rw_ug_rt_h, lsb_mm_s, lsb_ug, temp_ref_c, bias_turn_on_ug, bias_turn_on_delta_ug, scale_turn_on_ppm,
-     scale_turn_on_delta_ppm, misalignment_turn_on_urad, misalignment_turn_on_delta_urad, scale_rw_ppm_rt_h],
+    [range_g, flicker_f_lo_hz, flicker_f_hi_hz, lsb_mm_s, lsb_ug, temp_ref_c, bias_turn_on_ug, bias_turn_on_delta_ug,
+     scale_turn_on_ppm, scale_turn_on_delta_ppm, misalignment_turn_on_urad, misalignment_turn_on_delta_urad],
     [bias_ug, scale_factor_ppm, asymmetry_ppm, k2_ug_per_g2, k3_ug_per_g3, dead_zone_ug, bias_tc_ug_per_k,
      scale_tc_ppm_per_k, hinge_offset_m],
+    [vrw_m_s_rt_h, bias_instability_ug, gm_sigma_ug, gm_tau_s, bias_rw_ug_rt_h, scale_rw_ppm_rt_h],
     [axes: 3, misalignment_urad: 3, rate_sens_ug_per_dps: 3, lever_arm_m: 3, hinge_axis: 3]);
 
 fn fault_from(d: &Bound<'_, PyDict>) -> PyResult<FaultSpec> {

@@ -12,17 +12,32 @@ field. A preset can be chosen by name and overridden field by field::
     arw_deg_rt_h = 0.02
 
 Per-sensor lists left empty default to zeros of the cluster's size ``N = len(axes)``.
+
+The random-noise intensities (``arw_deg_rt_h`` / ``vrw_m_s_rt_h``, ``bias_instability_*``,
+``gm_sigma_*``, ``gm_tau_s``, ``bias_rw_*``, ``scale_rw_ppm_rt_h``) are per sensor: each takes a
+number (the same for all ``N`` sensors) or a list of ``N`` numbers (sensor ``i`` uses entry
+``i``)::
+
+    [imu.gyro]
+    arw_deg_rt_h = [0.15, 0.15, 0.3]   # z gyro twice as noisy
+    gm_tau_s = 100.0                   # all three
+
+A number is kept as given (``cfg.gyro.arw_deg_rt_h == 0.02``); :meth:`GyroConfig.per_sensor`
+returns the ``N`` values either way. A scalar gives bit-identical output to the same value
+repeated ``N`` times.
 """
 
 from __future__ import annotations
 
 import math
+import numbers
 import tomllib
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Annotated, Any, ClassVar, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, PlainValidator, ValidationInfo, model_validator
 
 from schuler import _core
 
@@ -34,6 +49,34 @@ Vector = list[Finite]
 Rows = list[list[Finite]]
 
 _TRIAD: Rows = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+
+
+def _intensity_value(name: str, x: Any, positive: bool, where: str = "") -> float:
+    if isinstance(x, bool) or not isinstance(x, numbers.Real):
+        raise ValueError(f"`{name}` must be a number or a list of numbers (one per sensor), got {x!r}{where}")
+    v = float(x)
+    if not math.isfinite(v) or (v <= 0.0 if positive else v < 0.0):
+        raise ValueError(f"`{name}` must be finite and {'> 0' if positive else '>= 0'}, got {v}{where}")
+    return v
+
+
+def _intensity(positive: bool) -> Any:
+    def check(value: Any, info: ValidationInfo) -> float | list[float]:
+        name = info.field_name or "value"
+        if isinstance(value, np.ndarray) and value.ndim == 1:
+            value = value.tolist()
+        if isinstance(value, (list, tuple)):
+            return [_intensity_value(name, x, positive, f" for sensor {i}") for i, x in enumerate(value)]
+        return _intensity_value(name, value, positive)
+
+    return PlainValidator(check)
+
+
+#: A per-sensor random-noise intensity: a number for all N sensors, or a list of N numbers.
+#: The length is checked against ``N = len(axes)`` by the cluster.
+Intensity = Annotated[float | list[float], _intensity(positive=False)]
+#: As :data:`Intensity`, each value > 0 (correlation times).
+PositiveIntensity = Annotated[float | list[float], _intensity(positive=True)]
 
 
 class _Strict(BaseModel):
@@ -60,7 +103,7 @@ class _Cluster(_Strict):
     scale_tc_ppm_per_k: Vector = Field(default_factory=list)
     flicker_f_lo_hz: Positive = 1e-3
     flicker_f_hi_hz: Positive = 1.0
-    gm_tau_s: Positive = 100.0
+    gm_tau_s: PositiveIntensity = 100.0
     harmonics: list[HarmonicConfig] = Field(default_factory=list)
     quant_mode: Literal["none", "accumulating", "independent"] = "none"
     temp_ref_c: Finite = 25.0
@@ -68,9 +111,10 @@ class _Cluster(_Strict):
     scale_turn_on_delta_ppm: NonNeg = 0.0
     misalignment_turn_on_urad: NonNeg = 0.0
     misalignment_turn_on_delta_urad: NonNeg = 0.0
-    scale_rw_ppm_rt_h: NonNeg = 0.0
+    scale_rw_ppm_rt_h: Intensity = 0.0
 
     _vectors: ClassVar[tuple[str, ...]] = ()
+    _noise: ClassVar[tuple[str, ...]] = ()
     _rows: ClassVar[tuple[tuple[str, int], ...]] = ()
     _lsb: ClassVar[tuple[str, str]] = ("", "")
 
@@ -78,6 +122,13 @@ class _Cluster(_Strict):
     def n(self) -> int:
         """Number of sensors ``N``."""
         return len(self.axes)
+
+    def per_sensor(self, name: str) -> list[float]:
+        """The ``N`` values of the per-sensor noise intensity ``name`` (a scalar broadcast)."""
+        if name not in ("gm_tau_s", "scale_rw_ppm_rt_h", *self._noise):
+            raise ValueError(f"`{name}` is not a per-sensor noise intensity of {type(self).__name__}")
+        v = getattr(self, name)
+        return list(v) if isinstance(v, list) else [v] * self.n
 
     @model_validator(mode="after")
     def _shapes(self) -> _Cluster:
@@ -102,6 +153,10 @@ class _Cluster(_Strict):
                 object.__setattr__(self, name, [[0.0] * w for _ in range(n)])
             elif len(v) != n or any(len(r) != w for r in v):
                 raise ValueError(f"`{name}` must have shape ({n}, {w}), got {len(v)} rows")
+        for name in ("gm_tau_s", "scale_rw_ppm_rt_h", *self._noise):
+            v = getattr(self, name)
+            if isinstance(v, list) and len(v) != n:
+                raise ValueError(f"`{name}` must be a number or a list of {n} values (one per sensor), got {len(v)} values")
         if self.flicker_f_hi_hz <= self.flicker_f_lo_hz:
             raise ValueError(f"`flicker_f_hi_hz` ({self.flicker_f_hi_hz}) must exceed `flicker_f_lo_hz` ({self.flicker_f_lo_hz})")
         for h in self.harmonics:
@@ -126,10 +181,10 @@ class GyroConfig(_Cluster):
     g_sens_dph_per_g: Rows = Field(default_factory=list)
     g2_sens_dph_per_g2: Rows = Field(default_factory=list)
     range_dps: Range = math.inf
-    arw_deg_rt_h: NonNeg = 0.0
-    bias_instability_dph: NonNeg = 0.0
-    gm_sigma_dph: NonNeg = 0.0
-    bias_rw_dph_rt_h: NonNeg = 0.0
+    arw_deg_rt_h: Intensity = 0.0
+    bias_instability_dph: Intensity = 0.0
+    gm_sigma_dph: Intensity = 0.0
+    bias_rw_dph_rt_h: Intensity = 0.0
     lsb_urad: NonNeg = 0.0
     lsb_dps: NonNeg = 0.0
     bias_turn_on_dph: NonNeg = 0.0
@@ -138,6 +193,7 @@ class GyroConfig(_Cluster):
     _vectors: ClassVar[tuple[str, ...]] = ("bias_dph", "k2_ppm_per_dps", "k3_ppm_per_dps2", "dead_zone_dph", "bias_tc_dph_per_k")
     _rows: ClassVar[tuple[tuple[str, int], ...]] = (("g_sens_dph_per_g", 3), ("g2_sens_dph_per_g2", 6))
     _lsb: ClassVar[tuple[str, str]] = ("lsb_urad", "lsb_dps")
+    _noise: ClassVar[tuple[str, ...]] = ("arw_deg_rt_h", "bias_instability_dph", "gm_sigma_dph", "bias_rw_dph_rt_h")
 
 
 class AccelConfig(_Cluster):
@@ -153,10 +209,10 @@ class AccelConfig(_Cluster):
     lever_arm_m: Rows = Field(default_factory=list)
     hinge_axis: Rows = Field(default_factory=list)
     range_g: Range = math.inf
-    vrw_m_s_rt_h: NonNeg = 0.0
-    bias_instability_ug: NonNeg = 0.0
-    gm_sigma_ug: NonNeg = 0.0
-    bias_rw_ug_rt_h: NonNeg = 0.0
+    vrw_m_s_rt_h: Intensity = 0.0
+    bias_instability_ug: Intensity = 0.0
+    gm_sigma_ug: Intensity = 0.0
+    bias_rw_ug_rt_h: Intensity = 0.0
     lsb_mm_s: NonNeg = 0.0
     lsb_ug: NonNeg = 0.0
     bias_turn_on_ug: NonNeg = 0.0
@@ -165,6 +221,7 @@ class AccelConfig(_Cluster):
     _vectors: ClassVar[tuple[str, ...]] = ("bias_ug", "k2_ug_per_g2", "k3_ug_per_g3", "dead_zone_ug", "bias_tc_ug_per_k", "hinge_offset_m")
     _rows: ClassVar[tuple[tuple[str, int], ...]] = (("rate_sens_ug_per_dps", 3), ("lever_arm_m", 3), ("hinge_axis", 3))
     _lsb: ClassVar[tuple[str, str]] = ("lsb_mm_s", "lsb_ug")
+    _noise: ClassVar[tuple[str, ...]] = ("vrw_m_s_rt_h", "bias_instability_ug", "gm_sigma_ug", "bias_rw_ug_rt_h")
 
 
 class FaultConfig(_Strict):
