@@ -738,11 +738,11 @@ fn per_axis_bias_random_walk_variance_grows_as_k_qw() {
     let (n, runs, k) = (1000, 600, 999usize);
     let z = vec![0.0; 3 * n];
     let outs: Vec<Out> = (0..runs).map(|r| run(&model, &z, &z, None, dt, 1000 + r as u64)).collect();
-    for i in 0..3 {
+    for (i, &k_i) in k_ug.iter().enumerate() {
         let vals: Vec<f64> = outs.iter().map(|o| o.a[3 * k + i] / dt).collect();
         let (_, v, r) = mean_var(vals.iter().copied());
-        let q = units::ug_rt_h(k_ug[i]);
-        if k_ug[i] > 0.0 {
+        let q = units::ug_rt_h(k_i);
+        if k_i > 0.0 {
             assert_var_close(v, k as f64 * q * q * dt, r as f64, &format!("random walk sensor {i}"));
         } else {
             assert_eq!(v, 0.0);

@@ -480,8 +480,8 @@ fn nonneg(arg: &'static str, v: f64) -> Result<()> {
 
 /// A per-sensor noise intensity: `n` values (one per sensor), each finite and >= 0.
 fn per_sensor_nonneg(arg: &'static str, v: &[f64], n: usize) -> Result<()> {
-    shape(arg, v, 1, n)?;
-    match v.iter().position(|x| !(*x >= 0.0)) {
+    shape(arg, v, 1, n)?; // also refuses NaN and inf, naming the sensor index
+    match v.iter().position(|x| *x < 0.0) {
         Some(i) => Err(Error::OutOfRange { arg, message: format!("must be >= 0, got {} for sensor {i}", v[i]) }),
         None => Ok(()),
     }
