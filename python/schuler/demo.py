@@ -216,8 +216,13 @@ def _allan_table(al: dict[str, Any]) -> Table:
         table.add_column(col)
     g, a = al["spec"].gyro, al["spec"].accel
     preset_val = {
-        "gyro": {"angle random walk N": g.arw_deg_rt_h, "bias instability B": g.bias_instability_dph, "rate random walk K": g.bias_rw_dph_rt_h},
-        "accel": {"velocity random walk N": a.vrw_m_s_rt_h, "bias instability B": a.bias_instability_ug},
+        # the x sensor's value: intensities may be given per sensor
+        "gyro": {
+            "angle random walk N": g.per_sensor("arw_deg_rt_h")[0],
+            "bias instability B": g.per_sensor("bias_instability_dph")[0],
+            "rate random walk K": g.per_sensor("bias_rw_dph_rt_h")[0],
+        },
+        "accel": {"velocity random walk N": a.per_sensor("vrw_m_s_rt_h")[0], "bias instability B": a.per_sensor("bias_instability_ug")[0]},
     }
     for kind in ("gyro", "accel"):
         for name, value, unit in al[kind]["params"].quoted():
