@@ -5,6 +5,7 @@ EDF, and a simulated 6 h / 100 Hz gyro whose ARW, bias instability and RRW are k
 from __future__ import annotations
 
 import json
+from functools import partial
 import math
 from pathlib import Path
 
@@ -43,10 +44,17 @@ def test_nbs14_10_point_frequency_and_phase() -> None:
     r = _ref()["NBS14_10point"]
     y, x = np.array(r["freq"]), np.array(r["phase"])
     devs = r["devs_tau1_tau2"]
+    def kind(k: str):  # the generic entry point for the kinds without their own function
+        return partial(al.deviation, kind=k), partial(al.deviation, kind=k, phase=True)
+
     for fn, fn_phase, key in [
         (al.adev, al.adev_from_phase, "OADEV"),
         (al.mdev, al.mdev_from_phase, "MDEV"),
         (al.hdev, al.hdev_from_phase, "OHDEV"),
+        (*kind("adev_nonoverlapping"), "ADEV"),
+        (*kind("hdev_nonoverlapping"), "HDEV"),
+        (*kind("tdev"), "TDEV"),
+        (*kind("totdev"), "TOTDEV"),
     ]:
         want = np.array(devs[key])
         _, got = fn(y, 1.0, [1.0, 2.0])
@@ -64,8 +72,11 @@ def test_nbs14_1000_point() -> None:
     assert n[1:4] == [395529916, 1209410747, 633705974]
     y = np.array(n, dtype=float) / 2147483647.0
     devs = r["devs_tau_1_10_100"]
-    for fn, key in [(al.adev, "OADEV"), (al.mdev, "MDEV"), (al.hdev, "OHDEV")]:
+    for fn, key in [(al.adev, "OADEV"), (al.mdev, "MDEV"), (al.hdev, "OHDEV"), (al.tdev, "TDEV"), (al.totdev, "TOTDEV")]:
         _, got = fn(y, 1.0, [1.0, 10.0, 100.0])
+        np.testing.assert_allclose(got, devs[key], rtol=1e-6)
+    for kind, key in [("adev_nonoverlapping", "ADEV"), ("hdev_nonoverlapping", "HDEV")]:
+        _, got = al.deviation(y, 1.0, [1.0, 10.0, 100.0], kind=kind)
         np.testing.assert_allclose(got, devs[key], rtol=1e-6)
 
 
@@ -75,6 +86,11 @@ def test_nbs14_1000_point() -> None:
         ("phase_dat_oadev_octave.txt", al.adev_from_phase, "adev"),
         ("phase_dat_mdev_octave.txt", al.mdev_from_phase, "mdev"),
         ("phase_dat_ohdev_octave.txt", al.hdev_from_phase, "hdev"),
+        ("phase_dat_adev_octave.txt", partial(al.deviation, kind="adev_nonoverlapping", phase=True), "adev_nonoverlapping"),
+        ("phase_dat_hdev_octave.txt", partial(al.deviation, kind="hdev_nonoverlapping", phase=True), "hdev_nonoverlapping"),
+        ("phase_dat_tdev_octave.txt", partial(al.deviation, kind="tdev", phase=True), "tdev"),
+        # TOTDEV's interval: SP1065's EDF b·T/tau - c, T = (N-1)·tau0
+        ("phase_dat_totdev_octave.txt", partial(al.deviation, kind="totdev", phase=True), "totdev"),
     ],
 )
 def test_stable32_phase_dat_octave_with_confidence(fname: str, fn, kind: str) -> None:
@@ -305,3 +321,24 @@ def test_nan_in_a_column_is_named_by_row_and_column() -> None:
     y[17, 2] = np.inf
     with pytest.raises(ValueError, match=r"index \(17, 2\)"):
         al.hdev(y, 0.1)
+
+
+def test_tdev_totdev_relations_and_refusals() -> None:
+    y = np.random.default_rng(5).standard_normal(4000)
+    taus, md = al.mdev(y, 0.5)
+    t2, td = al.tdev(y, 0.5)
+    np.testing.assert_array_equal(taus, t2)
+    np.testing.assert_allclose(td, taus / np.sqrt(3.0) * md, rtol=1e-13)
+    # m = 1: total = overlapping = non-overlapping Allan (every definition has the same terms
+    # there except the two reflected ones of totdev: N - 2 = N - 2m terms)
+    np.testing.assert_allclose(al.totdev(y, 0.5, [0.5])[1], al.adev(y, 0.5, [0.5])[1], rtol=1e-13)
+    np.testing.assert_allclose(al.deviation(y, 0.5, [0.5], kind="adev_nonoverlapping")[1], al.adev(y, 0.5, [0.5])[1], rtol=1e-13)
+    t, d, lo, hi, edf = al.adev_ci(y, 0.5, deviation="totdev", alpha=0)
+    assert np.all(lo < d) and np.all(d < hi)
+    np.testing.assert_allclose(edf, 1.5 * y.size / np.rint(t / 0.5))  # b·T/tau, T = n·dt
+    with pytest.raises(ValueError, match="`kind`"):
+        al.deviation(y, 0.5, kind="pdev")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="`alpha`"):
+        al.adev_ci(y, 0.5, deviation="totdev", alpha=2)
+    with pytest.raises(ValueError, match="`taus`"):
+        al.tdev(y, 0.5, [0.5 * 1400])  # beyond (N-1)·dt/3

@@ -6,6 +6,8 @@ time ``tau = m·dt`` (IEEE Std 952-1997 Annex C, IEEE Std 1293, NIST SP1065):
 
 - :func:`adev`, :func:`mdev`, :func:`hdev`: overlapping Allan, modified Allan and overlapping
   Hadamard deviation of rate samples (rad/s, deg/s, m/s², ...); the result has the input's units.
+- :func:`tdev`, :func:`totdev`, :func:`deviation`: time and total deviation, and every kind by
+  name (also the non-overlapping Allan and Hadamard deviations), from rate or phase data.
 - :func:`tau_grid`: the default log-spaced (or octave) averaging times for a record length.
 - :func:`adev_from_phase` etc.: the same from phase data (rad, m/s, or clock time error in s).
 - :func:`confidence_interval`, :func:`adev_ci`: chi-squared intervals from the Greenhall-Riley
@@ -34,7 +36,9 @@ from ._validate import as_array
 
 FloatArray = NDArray[np.float64]
 Taus = ArrayLike | Literal["decade", "octave"] | None
-DevKind = Literal["adev", "mdev", "hdev"]
+DevKind = Literal["adev", "mdev", "hdev", "adev_nonoverlapping", "hdev_nonoverlapping", "tdev", "totdev"]
+#: Deviations whose largest factor is (N-1)/2 (the rest: (N-1)/3).
+_HALF_RANGE = ("adev", "adev_nonoverlapping", "totdev")
 
 #: Standard gravity, m/s² (CGPM 1901), used only to express accelerations in µg.
 G0 = 9.80665
@@ -101,7 +105,7 @@ def _factors(taus: Taus, dt: float, n_phase: int, kind: DevKind) -> NDArray[np.i
 
 def _deviation(kind: DevKind, name: str, data: Any, dt: float, taus: Taus, *, phase: bool) -> tuple[FloatArray, FloatArray]:
     dt = _check_dt(dt)
-    need_phase = 3 if kind == "adev" else 4  # phase points for m = 1
+    need_phase = 3 if kind in _HALF_RANGE else 4  # phase points for m = 1
     rows, one_d = _samples(name, data, need_phase if phase else need_phase - 1)
     n_phase = rows.shape[0] if phase else rows.shape[0] + 1
     m = _factors(taus, dt, n_phase, kind)
@@ -193,6 +197,37 @@ def hdev_from_phase(phase: ArrayLike, dt: float, taus: Taus = None) -> tuple[Flo
     return _deviation("hdev", "phase", phase, dt, taus, phase=True)
 
 
+def tdev(rate_samples: ArrayLike, dt: float, taus: Taus = None) -> tuple[FloatArray, FloatArray]:
+    """Time deviation ``TDEV = tau/sqrt(3) · MDEV`` of rate samples (NIST SP1065 eq. 17), in
+    phase units: rad for a gyro in rad/s, m/s for an accelerometer in m/s², s for fractional
+    frequency. ``taus`` as in :func:`mdev` (up to ``n·dt/3``)."""
+    return _deviation("tdev", "rate_samples", rate_samples, dt, taus, phase=False)
+
+
+def totdev(rate_samples: ArrayLike, dt: float, taus: Taus = None) -> tuple[FloatArray, FloatArray]:
+    """Total deviation of rate samples (NIST SP1065 eq. 25): the overlapping Allan deviation of
+    the phase extended by reflection about both ends, so every tau uses N - 2 terms (better
+    confidence at long tau). Units of ``rate_samples``; ``taus`` as in :func:`adev`."""
+    return _deviation("totdev", "rate_samples", rate_samples, dt, taus, phase=False)
+
+
+def deviation(
+    data: ArrayLike, dt: float, taus: Taus = None, *, kind: DevKind = "adev", phase: bool = False
+) -> tuple[FloatArray, FloatArray]:
+    """Any of the deviations by name, from rate samples or (``phase=True``) phase data.
+
+    ``kind``: ``"adev"`` (overlapping Allan), ``"mdev"`` (modified Allan), ``"hdev"``
+    (overlapping Hadamard), ``"adev_nonoverlapping"`` and ``"hdev_nonoverlapping"`` (starts
+    ``m`` samples apart, the original definitions), ``"tdev"`` (time deviation, phase units)
+    or ``"totdev"`` (total deviation). Same shapes, units and ``taus`` rules as :func:`adev`
+    / :func:`adev_from_phase`; the largest usable tau is ``(N-1)·dt/2`` for adev,
+    adev_nonoverlapping and totdev and ``(N-1)·dt/3`` for the others (N phase points).
+    """
+    if kind not in ("adev", "mdev", "hdev", "adev_nonoverlapping", "hdev_nonoverlapping", "tdev", "totdev"):
+        raise ValueError(f"`kind` must be one of adev, mdev, hdev, adev_nonoverlapping, hdev_nonoverlapping, tdev, totdev; got {kind!r}")
+    return _deviation(kind, "phase" if phase else "rate_samples", data, dt, taus, phase=phase)
+
+
 # --------------------------------------------------------------------------------------------
 # confidence intervals
 
@@ -212,6 +247,11 @@ def noise_exponent(taus: ArrayLike, dev: ArrayLike, *, deviation: DevKind = "ade
         raise ValueError(f"`dev` must have the shape of `taus` (n_tau,) with n_tau >= 2, got {d.shape} and {t.shape}")
     # slope of a straight line through the points within half a decade either side: the
     # point-to-point slope of a long-tau tail is too noisy to name the noise
+    # TDEV = tau/sqrt(3)·MDEV: one more in the log-log slope; the other kinds share their
+    # family's slopes (non-overlapping and total as adev, hdev_nonoverlapping as hdev)
+    if deviation == "tdev":
+        d = d / t
+    deviation = {"tdev": "mdev", "totdev": "adev", "adev_nonoverlapping": "adev", "hdev_nonoverlapping": "hdev"}.get(deviation, deviation)  # type: ignore[assignment]
     lt, ld = np.log10(t), np.log10(d)
     s = np.empty_like(lt)
     for i in range(lt.size):
@@ -299,14 +339,14 @@ def adev_ci(
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
     """Deviation of 1-D rate samples with its confidence interval.
 
-    Returns ``(taus, dev, lo, hi, edf)``: s, then the deviation (``deviation`` = "adev",
-    "mdev" or "hdev") and its bounds in the units of ``rate_samples``, then the EDF.
+    Returns ``(taus, dev, lo, hi, edf)``: s, then the deviation (``deviation``, any kind of
+    :func:`deviation`) and its bounds in the units of ``rate_samples`` (phase units for tdev),
+    then the EDF (totdev: SP1065's ``b·T/tau - c``, rate noises only).
     """
-    fn = {"adev": adev, "mdev": mdev, "hdev": hdev}[deviation]
     rows, one_d = _samples("rate_samples", rate_samples, 2)
     if not one_d and rows.shape[1] != 1:
         raise ValueError(f"`rate_samples` must have shape (n,) for adev_ci, got {np.shape(rate_samples)}; call it per axis")
-    t, d = fn(rows[:, 0], dt, taus)
+    t, d = _deviation(deviation, "rate_samples", rows[:, 0], dt, taus, phase=False)
     lo, hi, edf = confidence_interval(t, d, dt=dt, n_phase=rows.shape[0] + 1, deviation=deviation, alpha=alpha, confidence=confidence)
     return t, d, lo, hi, edf
 

@@ -71,8 +71,8 @@ fn allan_m_grid<'py>(py: Python<'py>, kind: &str, n_phase: usize, per_decade: us
     Ok(PyArray1::from_vec(py, m.into_iter().map(|v| v as i64).collect()))
 }
 
-/// Greenhall–Riley equivalent degrees of freedom of `kind` at factors `m` for noise exponents
-/// `alpha` (one per factor) and `n_phase` phase points.
+/// Equivalent degrees of freedom of `kind` at factors `m` for noise exponents `alpha` (one per
+/// factor) and `n_phase` phase points: Greenhall–Riley, or SP1065's formula for `"totdev"`.
 #[pyfunction]
 fn allan_edf<'py>(
     py: Python<'py>,
@@ -86,7 +86,8 @@ fn allan_edf<'py>(
     if a.len() != m.len() {
         return Err(PyValueError::new_err(format!("`alpha` must have the length of the factors ({}), got {}", m.len(), a.len())));
     }
-    let out: schuler::Result<Vec<f64>> = py.detach(|| a.iter().zip(&m).map(|(&a, &m)| allan::edf_greenhall(kind, a, m, n_phase)).collect());
+    let edf = |a: i32, m: usize| if kind == Deviation::Total { allan::edf_total(a, m, n_phase) } else { allan::edf_greenhall(kind, a, m, n_phase) };
+    let out: schuler::Result<Vec<f64>> = py.detach(|| a.iter().zip(&m).map(|(&a, &m)| edf(a, m)).collect());
     Ok(vec_to_py(py, out.map_err(to_py_err)?))
 }
 

@@ -3,7 +3,7 @@
 //! closed forms, and the accuracy of the phase integration with a large bias.
 
 use schuler::allan::{
-    deviation_from_phase, deviation_from_phase_rows, deviation_from_rate, edf_greenhall, edf_simple, fit_noise_model, m_grid,
+    deviation_from_phase, deviation_from_phase_rows, deviation_from_rate, edf_greenhall, edf_simple, edf_total, fit_noise_model, m_grid,
     phase_from_rate, slope_method, Deviation, Grid, NoiseCoefficients,
 };
 use schuler::Error;
@@ -42,6 +42,36 @@ fn naive_mdev(y: &[f64], m: usize) -> f64 {
     (s / (2.0 * starts as f64)).sqrt()
 }
 
+/// Non-overlapping Allan (order 2) or Hadamard (order 3) deviation from the means of the
+/// ⌊n/m⌋ disjoint windows: first or second differences of consecutive window means.
+fn naive_adev_non_overlapping(y: &[f64], m: usize, order: usize) -> f64 {
+    let means: Vec<f64> = (0..y.len() / m).map(|k| window_mean(y, k * m, m)).collect();
+    let d: Vec<f64> = if order == 2 {
+        means.windows(2).map(|w| w[1] - w[0]).collect()
+    } else {
+        means.windows(3).map(|w| w[2] - 2.0 * w[1] + w[0]).collect()
+    };
+    let scale = if order == 2 { 2.0 } else { 6.0 };
+    (d.iter().map(|v| v * v).sum::<f64>() / (scale * d.len() as f64)).sqrt()
+}
+
+/// Total deviation from an explicitly built reflected phase array (SP1065 eq. 25): the
+/// phase of `y` (no mean removed), mirrored about its first and last points.
+fn naive_totdev(y: &[f64], m: usize, dt: f64) -> f64 {
+    let mut x = vec![0.0];
+    for v in y {
+        x.push(x.last().unwrap() + v * dt);
+    }
+    let n = x.len();
+    let mut ext: Vec<f64> = (1..=n - 2).rev().map(|j| 2.0 * x[0] - x[j]).collect();
+    let off = ext.len();
+    ext.extend_from_slice(&x);
+    ext.extend((1..=n - 2).map(|j| 2.0 * x[n - 1] - x[n - 1 - j]));
+    let tau = m as f64 * dt;
+    let s: f64 = (1..=n - 2).map(|i| (ext[off + i - m] - 2.0 * ext[off + i] + ext[off + i + m]).powi(2)).sum();
+    (s / (2.0 * tau * tau * (n - 2) as f64)).sqrt()
+}
+
 /// Deterministic pseudo-random samples (Park–Miller, as NBS14) mapped to [−0.5, 0.5) plus a bias.
 fn lcg(n: usize, seed: u64, bias: f64) -> Vec<f64> {
     let mut s = seed;
@@ -61,7 +91,7 @@ fn rel(a: f64, b: f64) -> f64 {
 fn kernels_match_naive_reference() {
     let dt = 0.01;
     let y = lcg(400, 12345, 3.0);
-    for kind in [Deviation::Allan, Deviation::Modified, Deviation::Hadamard] {
+    for (_, kind) in Deviation::NAMES {
         let max = kind.max_m(y.len() + 1);
         let m: Vec<usize> = (1..=max).collect();
         let got = deviation_from_rate(kind, &y, 1, dt, &m).unwrap();
@@ -70,6 +100,10 @@ fn kernels_match_naive_reference() {
                 Deviation::Allan => naive_adev(&y, mi),
                 Deviation::Modified => naive_mdev(&y, mi),
                 Deviation::Hadamard => naive_hdev(&y, mi),
+                Deviation::AllanNonOverlapping => naive_adev_non_overlapping(&y, mi, 2),
+                Deviation::HadamardNonOverlapping => naive_adev_non_overlapping(&y, mi, 3),
+                Deviation::Time => mi as f64 * dt / 3f64.sqrt() * naive_mdev(&y, mi),
+                Deviation::Total => naive_totdev(&y, mi, dt),
             };
             assert!(rel(*g, want) < 1e-11, "{kind:?} m={mi}: {g} vs {want}");
         }
@@ -99,7 +133,7 @@ fn multi_axis_equals_each_column_alone() {
     }
 }
 
-/// NBS14 1000-point frequency data, OADEV/MDEV/OHDEV at τ = 1, 10, 100 s (NIST SP1065 Table 31,
+/// NBS14 1000-point frequency data, OADEV/MDEV/OHDEV/ADEV/HDEV/TDEV/TOTDEV at τ = 1, 10, 100 s (NIST SP1065 Table 31,
 /// pp. 107–108; also ../shared/vectors/allan/allan_reference_values.json).
 #[test]
 fn nbs14_1000_point_published_values() {
@@ -116,12 +150,48 @@ fn nbs14_1000_point_published_values() {
         (Deviation::Allan, [0.2922319, 0.09159953, 0.03241343]),
         (Deviation::Modified, [0.2922319, 0.06172376, 0.02170921]),
         (Deviation::Hadamard, [0.2943883, 0.09581083, 0.03237638]),
+        (Deviation::AllanNonOverlapping, [0.2922319, 0.09965736, 0.03897804]),
+        (Deviation::HadamardNonOverlapping, [0.2943883, 0.1052754, 0.0391086]),
+        (Deviation::Time, [0.1687202, 0.3563623, 1.253382]),
+        (Deviation::Total, [0.2922319, 0.09134743, 0.0340653]),
     ];
     for (kind, want) in cases {
         let got = deviation_from_rate(kind, &y, 1, 1.0, &m).unwrap();
         for i in 0..3 {
-            // published to 7 significant digits
-            assert!(rel(got[i], want[i]) < 2e-7, "{kind:?} m={}: {} vs {}", m[i], got[i], want[i]);
+            assert!((got[i] - want[i]).abs() <= last_digit_unit(want[i]), "{kind:?} m={}: {} vs {}", m[i], got[i], want[i]);
+        }
+    }
+}
+
+/// One unit in the last digit of the published value `v` (its shortest decimal form): the
+/// tables round to 7 significant digits, or 6 where the 7th is a 0 that the JSON drops, and
+/// SP1065 prints HDEV(τ = 1 s) of the 10-point set as 70.80608 but the identical OHDEV as
+/// 70.80607 (the value is 70.806073), so half a unit is too tight for a few last digits.
+fn last_digit_unit(v: f64) -> f64 {
+    let text = format!("{:e}", v.abs()); // e.g. "3.91086e-2"
+    let (mantissa, exp) = text.split_once('e').unwrap();
+    let decimals = mantissa.split_once('.').map_or(0, |(_, f)| f.len()) as i32;
+    10f64.powi(exp.parse::<i32>().unwrap() - decimals) + 4.0 * f64::EPSILON * v.abs()
+}
+
+/// NBS14 10-point frequency data, the seven deviations at τ = 1, 2 s (NIST SP1065 Table 30).
+#[test]
+fn nbs14_10_point_published_values() {
+    let y = [892.0, 809.0, 823.0, 798.0, 671.0, 644.0, 883.0, 903.0, 677.0];
+    let m = [1, 2];
+    let cases = [
+        (Deviation::Allan, [91.22945, 85.95287]),
+        (Deviation::Modified, [91.22945, 74.78849]),
+        (Deviation::Hadamard, [70.80607, 85.61487]),
+        (Deviation::AllanNonOverlapping, [91.22945, 115.8082]),
+        (Deviation::HadamardNonOverlapping, [70.80608, 116.798]),
+        (Deviation::Time, [52.67135, 86.35831]),
+        (Deviation::Total, [91.22945, 93.90379]),
+    ];
+    for (kind, want) in cases {
+        let got = deviation_from_rate(kind, &y, 1, 1.0, &m).unwrap();
+        for i in 0..2 {
+            assert!((got[i] - want[i]).abs() <= last_digit_unit(want[i]), "{kind:?} m={}: {} vs {}", m[i], got[i], want[i]);
         }
     }
 }
@@ -184,6 +254,17 @@ fn refuses_bad_input_naming_the_argument() {
     assert!(matches!(e, Error::Shape { .. }));
     assert!(edf_greenhall(Deviation::Allan, -3, 1, 100).is_err());
     assert!(fit_noise_model(&[1.0, 2.0], &[1.0, -1.0], None, [true; 5]).is_err());
+}
+
+/// SP1065 §5.2.11: edf = b·T/τ − c for the total deviation, rate noises only.
+#[test]
+fn total_deviation_edf() {
+    assert!((edf_total(0, 10, 1001).unwrap() - 150.0).abs() < 1e-12);
+    assert!((edf_total(-1, 10, 1001).unwrap() - (117.0 - 0.22)).abs() < 1e-12);
+    assert!((edf_total(-2, 4, 101).unwrap() - (0.93 * 25.0 - 0.36)).abs() < 1e-12);
+    assert!(edf_total(1, 10, 1001).is_err());
+    assert!(edf_total(0, 501, 1001).is_err()); // beyond (N−1)/2
+    assert!(edf_greenhall(Deviation::Total, 0, 10, 1001).is_err());
 }
 
 #[test]

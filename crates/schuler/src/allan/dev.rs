@@ -1,5 +1,6 @@
-//! Overlapping Allan, modified Allan and overlapping Hadamard deviations, computed from the
-//! phase (integrated rate) in O(N) per averaging factor.
+//! Allan-family deviations (overlapping and non-overlapping Allan, modified Allan, overlapping
+//! and non-overlapping Hadamard, time, total), computed from the phase (integrated rate) in O(N)
+//! per averaging factor.
 //!
 //! Definitions (NIST SP1065 eqs. 11, 14, 18), with `N` phase points `x_i`, `τ = m·dt`:
 //!
@@ -7,7 +8,12 @@
 //! AVAR(τ)  = Σ_{i=0}^{N-2m-1} (x_{i+2m} − 2x_{i+m} + x_i)²                      / (2 τ² (N−2m))
 //! MVAR(τ)  = Σ_{j=0}^{N-3m}   (Σ_{i=j}^{j+m-1} x_{i+2m} − 2x_{i+m} + x_i)²      / (2 m² τ² (N−3m+1))
 //! HVAR(τ)  = Σ_{i=0}^{N-3m-1} (x_{i+3m} − 3x_{i+2m} + 3x_{i+m} − x_i)²          / (6 τ² (N−3m))
+//! TVAR(τ)  = τ²/3 · MVAR(τ)                                                          (eq. 17)
+//! TOTVAR(τ) = Σ_{i=1}^{N-2} (x*_{i−m} − 2x_i + x*_{i+m})²                          / (2 τ² (N−2))
 //! ```
+//!
+//! with `x*` the phase reflected about both ends (eq. 25, [`Deviation::Total`]); the
+//! non-overlapping AVAR and HVAR sum over the starts `0, m, 2m, …` only.
 //!
 //! For rate samples `y_k` (rad/s, m/s², …) the phase is `x_0 = 0`, `x_{k+1} = x_k + y_k·dt`, so
 //! `(x_{i+m} − x_i)/τ` is the mean rate over `[i·dt, i·dt + τ)` and the deviations come out in
@@ -16,53 +22,82 @@
 use super::row_sums;
 use crate::error::{Error, Result};
 
-/// Which two-sample deviation to compute (all overlapping estimators).
+/// Which deviation to compute (NIST SP1065 §5.2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Deviation {
-    /// Overlapping Allan deviation (second difference of the phase).
+    /// Overlapping Allan deviation (second difference of the phase, every start).
     Allan,
     /// Modified Allan deviation (second difference of phase averaged over `m` starts).
     Modified,
     /// Overlapping Hadamard deviation (third difference of the phase; insensitive to a rate ramp).
     Hadamard,
+    /// Non-overlapping Allan deviation (starts `0, m, 2m, …`; the original definition).
+    AllanNonOverlapping,
+    /// Non-overlapping Hadamard deviation (starts `0, m, 2m, …`).
+    HadamardNonOverlapping,
+    /// Time deviation `TDEV = τ/√3 · MDEV` (phase units: rad, m/s, s).
+    Time,
+    /// Total deviation: overlapping Allan of the phase extended by reflection at both ends.
+    Total,
 }
 
 impl Deviation {
-    /// Parses `"adev"`, `"mdev"` or `"hdev"` (the names used by the bindings).
+    /// Every deviation and the name the bindings use for it.
+    pub const NAMES: [(&'static str, Deviation); 7] = [
+        ("adev", Self::Allan),
+        ("mdev", Self::Modified),
+        ("hdev", Self::Hadamard),
+        ("adev_nonoverlapping", Self::AllanNonOverlapping),
+        ("hdev_nonoverlapping", Self::HadamardNonOverlapping),
+        ("tdev", Self::Time),
+        ("totdev", Self::Total),
+    ];
+
+    /// Parses one of the names in [`Deviation::NAMES`].
     pub fn from_name(arg: &'static str, name: &str) -> Result<Self> {
-        match name {
-            "adev" => Ok(Self::Allan),
-            "mdev" => Ok(Self::Modified),
-            "hdev" => Ok(Self::Hadamard),
-            other => Err(Error::OutOfRange {
-                arg,
-                message: format!("expected \"adev\", \"mdev\" or \"hdev\", got {other:?}"),
-            }),
+        match Self::NAMES.iter().find(|(n, _)| *n == name) {
+            Some(&(_, kind)) => Ok(kind),
+            None => {
+                let all: Vec<&str> = Self::NAMES.iter().map(|(n, _)| *n).collect();
+                Err(Error::OutOfRange { arg, message: format!("expected one of {}, got {name:?}", all.join(", ")) })
+            }
         }
     }
 
-    /// Order of the phase difference: 2 for Allan and modified Allan, 3 for Hadamard.
+    /// Order of the phase difference: 3 for the Hadamard deviations, else 2.
     pub fn order(self) -> usize {
         match self {
-            Self::Allan | Self::Modified => 2,
-            Self::Hadamard => 3,
+            Self::Hadamard | Self::HadamardNonOverlapping => 3,
+            _ => 2,
         }
+    }
+
+    /// Whether consecutive terms start one sample apart (`false`: `m` apart).
+    pub fn overlapping(self) -> bool {
+        !matches!(self, Self::AllanNonOverlapping | Self::HadamardNonOverlapping)
     }
 
     /// Largest averaging factor usable with `n_phase` phase points (at least one term).
     pub fn max_m(self, n_phase: usize) -> usize {
         match self {
-            Self::Allan => n_phase.saturating_sub(1) / 2,
-            Self::Modified | Self::Hadamard => n_phase.saturating_sub(1) / 3,
+            Self::Allan | Self::AllanNonOverlapping | Self::Total => n_phase.saturating_sub(1) / 2,
+            Self::Modified | Self::Time | Self::Hadamard | Self::HadamardNonOverlapping => n_phase.saturating_sub(1) / 3,
         }
     }
 
-    /// Number of squared terms averaged at factor `m` (`N−2m`, `N−3m+1`, `N−3m`); 0 if invalid.
+    /// Number of squared terms averaged at factor `m`: `N−2m`, `N−3m+1` (modified, time),
+    /// `N−3m`, `⌊(N−1)/m⌋ − 1`, `⌊(N−1)/m⌋ − 2` (non-overlapping), `N−2` (total); 0 if invalid.
     pub fn terms(self, n_phase: usize, m: usize) -> usize {
+        if m == 0 || m > self.max_m(n_phase) {
+            return 0;
+        }
         match self {
-            Self::Allan => n_phase.saturating_sub(2 * m),
-            Self::Modified => (n_phase + 1).saturating_sub(3 * m),
-            Self::Hadamard => n_phase.saturating_sub(3 * m),
+            Self::Allan => n_phase - 2 * m,
+            Self::Modified | Self::Time => n_phase + 1 - 3 * m,
+            Self::Hadamard => n_phase - 3 * m,
+            Self::AllanNonOverlapping => (n_phase - 1) / m - 1,
+            Self::HadamardNonOverlapping => (n_phase - 1) / m - 2,
+            Self::Total => n_phase - 2,
         }
     }
 }
@@ -83,7 +118,7 @@ pub(crate) fn check_dt(dt: f64) -> Result<()> {
 fn check_m(kind: Deviation, n_phase: usize, m: &[usize]) -> Result<()> {
     let max = kind.max_m(n_phase);
     if max == 0 {
-        let need = if kind == Deviation::Allan { 3 } else { 4 };
+        let need = if kind.max_m(3) >= 1 { 3 } else { 4 }; // 2m+1 or 3m+1 points at m = 1
         return Err(Error::Shape {
             arg: "samples",
             expected: format!("at least {need} phase points ({} rate samples)", need - 1),
@@ -279,22 +314,76 @@ fn sum_sq(x: &[f64], m: &[usize], order: usize) -> Vec<f64> {
     out
 }
 
+/// Compensated Σ of `term(j)` over `j in 0..count`, in blocks.
+fn sum_terms(count: usize, term: impl Fn(usize) -> f64) -> f64 {
+    let (mut total, mut comp) = (0.0, 0.0);
+    let mut s = 0;
+    while s < count {
+        let e = (s + BLOCK).min(count);
+        neumaier(&mut total, &mut comp, (s..e).map(&term).sum());
+        s = e;
+    }
+    total + comp
+}
+
+/// Σ over the non-overlapping starts `0, m, 2m, …` of the squared order-2 or order-3 difference.
+fn sum_sq_strided(x: &[f64], m: usize, order: usize, count: usize) -> f64 {
+    sum_terms(count, |j| {
+        let i = j * m;
+        let d = if order == 2 {
+            x[i + 2 * m] - 2.0 * x[i + m] + x[i]
+        } else {
+            x[i + 3 * m] - 3.0 * x[i + 2 * m] + 3.0 * x[i + m] - x[i]
+        };
+        d * d
+    })
+}
+
+/// Σ_{i=1}^{N−2} (x*_{i−m} − 2x_i + x*_{i+m})² with the phase reflected about both ends
+/// (SP1065 eq. 25): `x*_{−j} = 2x_0 − x_j`, `x*_{N−1+j} = 2x_{N−1} − x_{N−1−j}`, `1 ≤ j ≤ N−2`.
+fn sum_sq_total(x: &[f64], m: usize) -> f64 {
+    let n = x.len();
+    let (first, last) = (x[0], x[n - 1]);
+    let ext = |i: isize| -> f64 {
+        if i < 0 {
+            2.0 * first - x[(-i) as usize]
+        } else if i as usize >= n {
+            2.0 * last - x[2 * (n - 1) - i as usize]
+        } else {
+            x[i as usize]
+        }
+    };
+    let m = m as isize;
+    sum_terms(n - 2, |j| {
+        let i = j as isize + 1;
+        let d = ext(i - m) - 2.0 * x[i as usize] + ext(i + m);
+        d * d
+    })
+}
+
 /// Deviation values from checked inputs.
 fn devs_unchecked(kind: Deviation, x: &[f64], dt: f64, m: &[usize]) -> Vec<f64> {
+    let n = x.len();
     let sums = match kind {
         Deviation::Allan => sum_sq(x, m, 2),
         Deviation::Hadamard => sum_sq(x, m, 3),
-        Deviation::Modified => m.iter().map(|&mt| sum_sq_modified(x, mt)).collect(),
+        Deviation::Modified | Deviation::Time => m.iter().map(|&mt| sum_sq_modified(x, mt)).collect(),
+        Deviation::AllanNonOverlapping | Deviation::HadamardNonOverlapping => {
+            m.iter().map(|&mt| sum_sq_strided(x, mt, kind.order(), kind.terms(n, mt))).collect()
+        }
+        Deviation::Total => m.iter().map(|&mt| sum_sq_total(x, mt)).collect(),
     };
     m.iter()
         .zip(sums)
         .map(|(&mt, sum)| {
             let tau = mt as f64 * dt;
-            let terms = kind.terms(x.len(), mt) as f64;
+            let terms = kind.terms(n, mt) as f64;
             let var = match kind {
-                Deviation::Allan => sum / (2.0 * tau * tau * terms),
+                Deviation::Allan | Deviation::AllanNonOverlapping | Deviation::Total => sum / (2.0 * tau * tau * terms),
                 Deviation::Modified => sum / (2.0 * (mt * mt) as f64 * tau * tau * terms),
-                Deviation::Hadamard => sum / (6.0 * tau * tau * terms),
+                // TVAR = τ²/3 · MVAR
+                Deviation::Time => sum / (6.0 * (mt * mt) as f64 * terms),
+                Deviation::Hadamard | Deviation::HadamardNonOverlapping => sum / (6.0 * tau * tau * terms),
             };
             var.sqrt()
         })

@@ -108,17 +108,23 @@ fn check_alpha(alpha: i32, d: usize) -> Result<()> {
     }
 }
 
-/// EDF of the (overlapping) deviation `kind` at factor `m` from `n_phase` phase points, for a
-/// noise of rate-PSD exponent `alpha` (Greenhall–Riley 2003; `J_max = 100`).
+/// EDF of the deviation `kind` (any but [`Deviation::Total`], see [`edf_total`]) at factor `m`
+/// from `n_phase` phase points, for a noise of rate-PSD exponent `alpha` (Greenhall–Riley 2003;
+/// `J_max = 100`).
 pub fn edf_greenhall(kind: Deviation, alpha: i32, m: usize, n_phase: usize) -> Result<f64> {
     let d = kind.order();
     check_alpha(alpha, d)?;
     if m == 0 || kind.terms(n_phase, m) == 0 {
         return Err(Error::OutOfRange { arg: "m", message: format!("averaging factor {m} leaves no term for {n_phase} phase points") });
     }
-    let modified = kind == Deviation::Modified;
+    if kind == Deviation::Total {
+        return Err(Error::OutOfRange { arg: "kind", message: "Greenhall's EDF does not cover the total deviation; use edf_total".into() });
+    }
+    // TVAR is MVAR times τ²/3: the same chi-squared statistic
+    let modified = matches!(kind, Deviation::Modified | Deviation::Time);
     let (mf, nf, df) = (m as f64, n_phase as f64, d as f64);
-    let s = mf; // all estimators here are overlapping: stride 1 sample, S = m
+    // stride factor: S = m for overlapping starts (one sample apart), 1 for starts m apart
+    let s = if kind.overlapping() { mf } else { 1.0 };
     let f_fac = if modified { 1.0 } else { mf };
     let l = mf / f_fac + mf * df;
     let m_big = 1.0 + (s * (nf - l) / mf).floor();
@@ -198,4 +204,26 @@ pub fn edf_simple(alpha: i32, m: usize, n_phase: usize) -> Result<f64> {
         -1 => 5.0 * n * n / (4.0 * m * (n + 3.0 * m)),
         _ => (n - 2.0) / (m * (n - 3.0).powi(2)) * ((n - 1.0).powi(2) - 3.0 * m * (n - 1.0) + 4.0 * m * m),
     })
+}
+
+/// EDF of the total deviation at factor `m` from `n_phase` phase points (record length
+/// `T = (n_phase − 1)·τ0`) for white (`alpha = 0`), flicker (`−1`) or random-walk (`−2`) rate
+/// noise: `b·T/τ − c` with (b, c) = (1.50, 0), (1.17, 0.22), (0.93, 0.36) (NIST SP1065 §5.2.11,
+/// Table 11; Howe & Greenhall). Phase noises (alpha > 0) are not covered.
+pub fn edf_total(alpha: i32, m: usize, n_phase: usize) -> Result<f64> {
+    let (b, c) = match alpha {
+        0 => (1.50, 0.0),
+        -1 => (1.17, 0.22),
+        -2 => (0.93, 0.36),
+        _ => {
+            return Err(Error::OutOfRange {
+                arg: "alpha",
+                message: format!("the total-deviation EDF covers rate noises alpha = 0, -1, -2 only, got {alpha}"),
+            })
+        }
+    };
+    if m == 0 || Deviation::Total.terms(n_phase, m) == 0 {
+        return Err(Error::OutOfRange { arg: "m", message: format!("averaging factor {m} leaves no term for {n_phase} phase points") });
+    }
+    Ok(b * (n_phase - 1) as f64 / m as f64 - c)
 }

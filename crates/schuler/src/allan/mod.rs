@@ -2,7 +2,8 @@
 //! IEEE Std 1293, NIST SP1065).
 //!
 //! - [`dev`]: overlapping Allan, modified Allan and overlapping Hadamard deviations of rate
-//!   samples (rad/s, m/s²) or phase data, O(N) per averaging factor `m` (τ = m·dt).
+//!   samples (rad/s, m/s²) or phase data, O(N) per averaging factor `m` (τ = m·dt); also the
+//!   non-overlapping Allan and Hadamard, time and total deviations.
 //! - [`row_sums`]: the cache-friendly evaluation of long factors that are multiples of 1024.
 //! - [`edf`]: equivalent degrees of freedom for chi-squared confidence intervals.
 //! - [`identify`]: the five-term noise model (Q, N, B, K, R) by weighted nonnegative least
@@ -17,5 +18,5 @@ pub mod identify;
 pub mod row_sums;
 
 pub use dev::{deviation_from_phase, deviation_from_phase_rows, deviation_from_rate, m_grid, phase_from_rate, Deviation, Grid};
-pub use edf::{edf_greenhall, edf_simple};
+pub use edf::{edf_greenhall, edf_simple, edf_total};
 pub use identify::{fit_noise_model, slope_method, term_factors, NoiseCoefficients, TERM_EXPONENTS};

@@ -27,7 +27,7 @@ const ROW_GROUP: usize = 128;
 
 /// Whether factor `m` is evaluated on the row layout.
 pub(crate) fn uses_rows(m: usize) -> bool {
-    m % ROW_STRIDE == 0 && m / ROW_STRIDE >= ROW_MIN_LAG
+    m.is_multiple_of(ROW_STRIDE) && m / ROW_STRIDE >= ROW_MIN_LAG
 }
 
 /// Σ_i of the squared order-2 (`x_{i+2m} − 2x_{i+m} + x_i`) or order-3 differences over every
