@@ -337,8 +337,22 @@ def test_tdev_totdev_relations_and_refusals() -> None:
     assert np.all(lo < d) and np.all(d < hi)
     np.testing.assert_allclose(edf, 1.5 * y.size / np.rint(t / 0.5))  # b·T/tau, T = n·dt
     with pytest.raises(ValueError, match="`kind`"):
-        al.deviation(y, 0.5, kind="pdev")  # type: ignore[arg-type]
+        al.deviation(y, 0.5, kind="qdev")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="`alpha`"):
         al.adev_ci(y, 0.5, deviation="totdev", alpha=2)
     with pytest.raises(ValueError, match="`taus`"):
         al.tdev(y, 0.5, [0.5 * 1400])  # beyond (N-1)·dt/3
+
+
+def test_pdev_sigmatheta_and_stddev_nbs14() -> None:
+    r = _ref()["NBS14_1000point"]
+    n = [1234567890]
+    for _ in range(999):
+        n.append((16807 * n[-1]) % 2147483647)
+    y = np.array(n, dtype=float) / 2147483647.0
+    _, got = al.deviation(y, 1.0, r["PDEV_SigmaTheta_taus"], kind="pdev")
+    np.testing.assert_allclose(got, r["PDEV"], rtol=1e-11)  # SigmaTheta, 15+ digits
+    _, got = al.deviation(y, 1.0, [1.0, 10.0, 100.0], kind="stddev")
+    np.testing.assert_allclose(got, r["devs_tau_1_10_100"]["STDDEV_sample"], rtol=1e-6)
+    with pytest.raises(ValueError, match="pdev"):
+        al.adev_ci(y, 1.0, deviation="pdev")

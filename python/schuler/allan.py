@@ -25,6 +25,7 @@ back as ``(n_tau,)`` or ``(n_tau, k)``.
 from __future__ import annotations
 
 import math
+import typing
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -36,9 +37,9 @@ from ._validate import as_array
 
 FloatArray = NDArray[np.float64]
 Taus = ArrayLike | Literal["decade", "octave"] | None
-DevKind = Literal["adev", "mdev", "hdev", "adev_nonoverlapping", "hdev_nonoverlapping", "tdev", "totdev"]
+DevKind = Literal["adev", "mdev", "hdev", "adev_nonoverlapping", "hdev_nonoverlapping", "tdev", "totdev", "pdev", "stddev"]
 #: Deviations whose largest factor is (N-1)/2 (the rest: (N-1)/3).
-_HALF_RANGE = ("adev", "adev_nonoverlapping", "totdev")
+_HALF_RANGE = ("adev", "adev_nonoverlapping", "totdev", "pdev", "stddev")
 
 #: Standard gravity, m/s² (CGPM 1901), used only to express accelerations in µg.
 G0 = 9.80665
@@ -219,12 +220,15 @@ def deviation(
     ``kind``: ``"adev"`` (overlapping Allan), ``"mdev"`` (modified Allan), ``"hdev"``
     (overlapping Hadamard), ``"adev_nonoverlapping"`` and ``"hdev_nonoverlapping"`` (starts
     ``m`` samples apart, the original definitions), ``"tdev"`` (time deviation, phase units)
-    or ``"totdev"`` (total deviation). Same shapes, units and ``taus`` rules as :func:`adev`
-    / :func:`adev_from_phase`; the largest usable tau is ``(N-1)·dt/2`` for adev,
-    adev_nonoverlapping and totdev and ``(N-1)·dt/3`` for the others (N phase points).
+    , ``"totdev"`` (total deviation), ``"pdev"`` (parabolic deviation, Vernotte et al. 2016;
+    = adev at ``m = 1``) or ``"stddev"`` (sample standard deviation of non-overlapping
+    tau-averages, N-1 denominator; not a stable statistic for drifting noise). Same shapes,
+    units and ``taus`` rules as :func:`adev` / :func:`adev_from_phase`; the largest usable
+    tau is ``(N-1)·dt/3`` for mdev, hdev, hdev_nonoverlapping and tdev and ``(N-1)·dt/2``
+    for the others (N phase points). No confidence intervals for pdev and stddev.
     """
-    if kind not in ("adev", "mdev", "hdev", "adev_nonoverlapping", "hdev_nonoverlapping", "tdev", "totdev"):
-        raise ValueError(f"`kind` must be one of adev, mdev, hdev, adev_nonoverlapping, hdev_nonoverlapping, tdev, totdev; got {kind!r}")
+    if kind not in typing.get_args(DevKind):
+        raise ValueError(f"`kind` must be one of {', '.join(typing.get_args(DevKind))}; got {kind!r}")
     return _deviation(kind, "phase" if phase else "rate_samples", data, dt, taus, phase=phase)
 
 
@@ -251,7 +255,8 @@ def noise_exponent(taus: ArrayLike, dev: ArrayLike, *, deviation: DevKind = "ade
     # family's slopes (non-overlapping and total as adev, hdev_nonoverlapping as hdev)
     if deviation == "tdev":
         d = d / t
-    deviation = {"tdev": "mdev", "totdev": "adev", "adev_nonoverlapping": "adev", "hdev_nonoverlapping": "hdev"}.get(deviation, deviation)  # type: ignore[assignment]
+    family = {"tdev": "mdev", "pdev": "mdev", "totdev": "adev", "stddev": "adev", "adev_nonoverlapping": "adev", "hdev_nonoverlapping": "hdev"}
+    deviation = family.get(deviation, deviation)  # type: ignore[assignment]
     lt, ld = np.log10(t), np.log10(d)
     s = np.empty_like(lt)
     for i in range(lt.size):

@@ -72,6 +72,31 @@ fn naive_totdev(y: &[f64], m: usize, dt: f64) -> f64 {
     (s / (2.0 * tau * tau * (n - 2) as f64)).sqrt()
 }
 
+/// Parabolic deviation by its definition (Vernotte et al. 2016): the phase of `y`, weights
+/// `(m−1)/2 − k` on `x_{i+k} − x_{i+k+m}`, every start i < N − 2m; ADEV at m = 1.
+fn naive_pdev(y: &[f64], m: usize, dt: f64) -> f64 {
+    if m == 1 {
+        return naive_adev(y, 1);
+    }
+    let mut x = vec![0.0];
+    for v in y {
+        x.push(x.last().unwrap() + v * dt);
+    }
+    let count = x.len() - 2 * m;
+    let s: f64 = (0..count)
+        .map(|i| (0..m).map(|k| ((m as f64 - 1.0) / 2.0 - k as f64) * (x[i + k] - x[i + k + m])).sum::<f64>().powi(2))
+        .sum();
+    let tau = m as f64 * dt;
+    (72.0 * s / (count as f64 * (m as f64).powi(4) * tau * tau)).sqrt()
+}
+
+/// Sample standard deviation (n − 1) of the ⌊n/m⌋ disjoint window means of `y`.
+fn naive_stddev(y: &[f64], m: usize) -> f64 {
+    let means: Vec<f64> = (0..y.len() / m).map(|k| window_mean(y, k * m, m)).collect();
+    let mu = means.iter().sum::<f64>() / means.len() as f64;
+    (means.iter().map(|v| (v - mu).powi(2)).sum::<f64>() / (means.len() - 1) as f64).sqrt()
+}
+
 /// Deterministic pseudo-random samples (Park–Miller, as NBS14) mapped to [−0.5, 0.5) plus a bias.
 fn lcg(n: usize, seed: u64, bias: f64) -> Vec<f64> {
     let mut s = seed;
@@ -104,9 +129,23 @@ fn kernels_match_naive_reference() {
                 Deviation::HadamardNonOverlapping => naive_adev_non_overlapping(&y, mi, 3),
                 Deviation::Time => mi as f64 * dt / 3f64.sqrt() * naive_mdev(&y, mi),
                 Deviation::Total => naive_totdev(&y, mi, dt),
+                Deviation::Parabolic => naive_pdev(&y, mi, dt),
+                Deviation::StdDev => naive_stddev(&y, mi),
             };
             assert!(rel(*g, want) < 1e-11, "{kind:?} m={mi}: {g} vs {want}");
         }
+    }
+}
+
+/// Past the 2^16-start recomputation of the parabolic sliding sums (and of MDEV's).
+#[test]
+fn sliding_sums_across_their_recomputation() {
+    let y = lcg(70_000, 777, -2.0);
+    for mi in [2, 3, 50] {
+        let p = deviation_from_rate(Deviation::Parabolic, &y, 1, 0.1, &[mi]).unwrap()[0];
+        assert!(rel(p, naive_pdev(&y, mi, 0.1)) < 1e-11, "pdev m={mi}");
+        let md = deviation_from_rate(Deviation::Modified, &y, 1, 0.1, &[mi]).unwrap()[0];
+        assert!(rel(md, naive_mdev(&y, mi)) < 1e-11, "mdev m={mi}");
     }
 }
 
@@ -172,6 +211,41 @@ fn last_digit_unit(v: f64) -> f64 {
     let (mantissa, exp) = text.split_once('e').unwrap();
     let decimals = mantissa.split_once('.').map_or(0, |(_, f)| f.len()) as i32;
     10f64.powi(exp.parse::<i32>().unwrap() - decimals) + 4.0 * f64::EPSILON * v.abs()
+}
+
+/// NBS14 1000-point data: PDEV at octave τ as computed by SigmaTheta (Vernotte's own
+/// software; ../shared/vectors/allan/allan_reference_values.json) and the sample standard
+/// deviation of τ-averages at τ = 1, 10, 100 s (SP1065 Table 31).
+#[test]
+fn nbs14_1000_point_parabolic_and_standard_deviation() {
+    let mut n = 1234567890u64;
+    let y: Vec<f64> = (0..1000)
+        .map(|_| {
+            let v = n as f64 / 2147483647.0;
+            n = (16807 * n) % 2147483647;
+            v
+        })
+        .collect();
+    let m = [1, 2, 4, 8, 16, 32, 64, 128, 256];
+    let want = [
+        0.292231878106752,
+        0.2144523356425264,
+        0.15618112158618463,
+        0.11709745745448434,
+        0.06902958518983934,
+        0.04974970773039839,
+        0.03894741733071374,
+        0.03086239274137211,
+        0.012447414341332683,
+    ];
+    let got = deviation_from_rate(Deviation::Parabolic, &y, 1, 1.0, &m).unwrap();
+    for i in 0..m.len() {
+        assert!(rel(got[i], want[i]) < 1e-11, "PDEV m={}: {} vs {}", m[i], got[i], want[i]);
+    }
+    let got = deviation_from_rate(Deviation::StdDev, &y, 1, 1.0, &[1, 10, 100]).unwrap();
+    for (g, w) in got.iter().zip([0.2884664, 0.09296352, 0.03206656]) {
+        assert!((g - w).abs() <= last_digit_unit(w), "STDDEV {g} vs {w}");
+    }
 }
 
 /// NBS14 10-point frequency data, the seven deviations at τ = 1, 2 s (NIST SP1065 Table 30).

@@ -13,7 +13,9 @@
 //! ```
 //!
 //! with `x*` the phase reflected about both ends (eq. 25, [`Deviation::Total`]); the
-//! non-overlapping AVAR and HVAR sum over the starts `0, m, 2m, …` only.
+//! non-overlapping AVAR and HVAR sum over the starts `0, m, 2m, …` only. The parabolic
+//! variance ([`Deviation::Parabolic`]) and the standard deviation of window means are
+//! documented at their sums below.
 //!
 //! For rate samples `y_k` (rad/s, m/s², …) the phase is `x_0 = 0`, `x_{k+1} = x_k + y_k·dt`, so
 //! `(x_{i+m} − x_i)/τ` is the mean rate over `[i·dt, i·dt + τ)` and the deviations come out in
@@ -39,11 +41,16 @@ pub enum Deviation {
     Time,
     /// Total deviation: overlapping Allan of the phase extended by reflection at both ends.
     Total,
+    /// Parabolic deviation (Vernotte et al. 2016): least-squares frequency estimates over
+    /// adjacent windows, overlapping; equals the Allan deviation at m = 1.
+    Parabolic,
+    /// Sample standard deviation (N−1 denominator) of the means over non-overlapping windows.
+    StdDev,
 }
 
 impl Deviation {
     /// Every deviation and the name the bindings use for it.
-    pub const NAMES: [(&'static str, Deviation); 7] = [
+    pub const NAMES: [(&'static str, Deviation); 9] = [
         ("adev", Self::Allan),
         ("mdev", Self::Modified),
         ("hdev", Self::Hadamard),
@@ -51,6 +58,8 @@ impl Deviation {
         ("hdev_nonoverlapping", Self::HadamardNonOverlapping),
         ("tdev", Self::Time),
         ("totdev", Self::Total),
+        ("pdev", Self::Parabolic),
+        ("stddev", Self::StdDev),
     ];
 
     /// Parses one of the names in [`Deviation::NAMES`].
@@ -80,19 +89,21 @@ impl Deviation {
     /// Largest averaging factor usable with `n_phase` phase points (at least one term).
     pub fn max_m(self, n_phase: usize) -> usize {
         match self {
-            Self::Allan | Self::AllanNonOverlapping | Self::Total => n_phase.saturating_sub(1) / 2,
+            Self::Allan | Self::AllanNonOverlapping | Self::Total | Self::Parabolic | Self::StdDev => n_phase.saturating_sub(1) / 2,
             Self::Modified | Self::Time | Self::Hadamard | Self::HadamardNonOverlapping => n_phase.saturating_sub(1) / 3,
         }
     }
 
-    /// Number of squared terms averaged at factor `m`: `N−2m`, `N−3m+1` (modified, time),
-    /// `N−3m`, `⌊(N−1)/m⌋ − 1`, `⌊(N−1)/m⌋ − 2` (non-overlapping), `N−2` (total); 0 if invalid.
+    /// Number of squared terms averaged at factor `m`: `N−2m` (Allan, parabolic), `N−3m+1`
+    /// (modified, time), `N−3m`, `⌊(N−1)/m⌋ − 1`, `⌊(N−1)/m⌋ − 2` (non-overlapping), `N−2`
+    /// (total), `⌊(N−1)/m⌋` windows (standard deviation); 0 if invalid.
     pub fn terms(self, n_phase: usize, m: usize) -> usize {
         if m == 0 || m > self.max_m(n_phase) {
             return 0;
         }
         match self {
-            Self::Allan => n_phase - 2 * m,
+            Self::Allan | Self::Parabolic => n_phase - 2 * m,
+            Self::StdDev => (n_phase - 1) / m,
             Self::Modified | Self::Time => n_phase + 1 - 3 * m,
             Self::Hadamard => n_phase - 3 * m,
             Self::AllanNonOverlapping => (n_phase - 1) / m - 1,
@@ -361,6 +372,50 @@ fn sum_sq_total(x: &[f64], m: usize) -> f64 {
     })
 }
 
+/// Σ_{i<N−2m} S_i² with `S_i = Σ_{k<m} ((m−1)/2 − k)(x_{i+k} − x_{i+k+m})`, the parabolic
+/// variance's sum (Vernotte et al. 2016, eq. 11; `m ≥ 2`).
+///
+/// With `u_j = x_j − x_{j+m}` and the window sum `W_i = Σ_{k<m} u_{i+k}`, shifting the
+/// window lowers every weight by one: `S_{i+1} = S_i − c_0 u_i + c_m u_{i+m} + W_{i+1}`
+/// (`c_k = (m−1)/2 − k`), O(1) per start. `S` and `W` are recomputed from scratch every
+/// `max(m, 2^16)` starts so rounding cannot random-walk along the record.
+fn sum_sq_parabolic(x: &[f64], m: usize) -> f64 {
+    let count = x.len() - 2 * m;
+    let u = |j: usize| x[j] - x[j + m];
+    let c = |k: usize| (m as f64 - 1.0) / 2.0 - k as f64;
+    let period = m.max(1 << 16);
+    let (mut s, mut w) = (0.0f64, 0.0f64);
+    let (mut total, mut comp, mut block) = (0.0, 0.0, 0.0);
+    for i in 0..count {
+        if i % period == 0 {
+            s = (0..m).map(|k| c(k) * u(i + k)).sum();
+            w = (1..=m).map(|k| u(i + k)).sum();
+        } else {
+            // here s, w hold S_{i−1}, W_i
+            s = s - c(0) * u(i - 1) + c(m) * u(i - 1 + m) + w;
+            w = w - u(i) + u(i + m);
+        }
+        block += s * s;
+        if i % BLOCK == BLOCK - 1 {
+            neumaier(&mut total, &mut comp, block);
+            block = 0.0;
+        }
+    }
+    neumaier(&mut total, &mut comp, block);
+    total + comp
+}
+
+/// Σ_k (ȳ_k − ȳ)² over the ⌊(N−1)/m⌋ means `ȳ_k = (x_{(k+1)m} − x_{km})/τ` of non-overlapping
+/// windows, in rate units squared.
+fn sum_sq_window_means(x: &[f64], m: usize, tau: f64) -> f64 {
+    let count = (x.len() - 1) / m;
+    let mean = (x[count * m] - x[0]) / (count as f64 * tau);
+    sum_terms(count, |k| {
+        let d = (x[(k + 1) * m] - x[k * m]) / tau - mean;
+        d * d
+    })
+}
+
 /// Deviation values from checked inputs.
 fn devs_unchecked(kind: Deviation, x: &[f64], dt: f64, m: &[usize]) -> Vec<f64> {
     let n = x.len();
@@ -372,6 +427,8 @@ fn devs_unchecked(kind: Deviation, x: &[f64], dt: f64, m: &[usize]) -> Vec<f64> 
             m.iter().map(|&mt| sum_sq_strided(x, mt, kind.order(), kind.terms(n, mt))).collect()
         }
         Deviation::Total => m.iter().map(|&mt| sum_sq_total(x, mt)).collect(),
+        Deviation::Parabolic => m.iter().map(|&mt| if mt == 1 { sum_sq(x, &[1], 2)[0] } else { sum_sq_parabolic(x, mt) }).collect(),
+        Deviation::StdDev => m.iter().map(|&mt| sum_sq_window_means(x, mt, mt as f64 * dt)).collect(),
     };
     m.iter()
         .zip(sums)
@@ -384,6 +441,10 @@ fn devs_unchecked(kind: Deviation, x: &[f64], dt: f64, m: &[usize]) -> Vec<f64> 
                 // TVAR = τ²/3 · MVAR
                 Deviation::Time => sum / (6.0 * (mt * mt) as f64 * terms),
                 Deviation::Hadamard | Deviation::HadamardNonOverlapping => sum / (6.0 * tau * tau * terms),
+                // at m = 1 the parabolic variance is the Allan variance
+                Deviation::Parabolic if mt == 1 => sum / (2.0 * tau * tau * terms),
+                Deviation::Parabolic => 72.0 * sum / (terms * (mt as f64).powi(4) * tau * tau),
+                Deviation::StdDev => sum / (terms - 1.0),
             };
             var.sqrt()
         })

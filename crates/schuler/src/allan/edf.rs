@@ -117,8 +117,14 @@ pub fn edf_greenhall(kind: Deviation, alpha: i32, m: usize, n_phase: usize) -> R
     if m == 0 || kind.terms(n_phase, m) == 0 {
         return Err(Error::OutOfRange { arg: "m", message: format!("averaging factor {m} leaves no term for {n_phase} phase points") });
     }
-    if kind == Deviation::Total {
-        return Err(Error::OutOfRange { arg: "kind", message: "Greenhall's EDF does not cover the total deviation; use edf_total".into() });
+    match kind {
+        Deviation::Total => {
+            return Err(Error::OutOfRange { arg: "kind", message: "Greenhall's EDF does not cover the total deviation; use edf_total".into() })
+        }
+        Deviation::Parabolic | Deviation::StdDev => {
+            return Err(Error::OutOfRange { arg: "kind", message: "no EDF is implemented for pdev and stddev".into() })
+        }
+        _ => {}
     }
     // TVAR is MVAR times τ²/3: the same chi-squared statistic
     let modified = matches!(kind, Deviation::Modified | Deviation::Time);
