@@ -95,6 +95,18 @@ def test_process_pool_gives_the_same_runs_as_serial() -> None:
     assert a.t[-1] == 600.0 and a.radii.shape == (2, 61)
 
 
+def test_dask_client_gives_the_same_runs_as_serial() -> None:
+    # the scale-out path: a dask.distributed Client (here one in-process worker; a cluster's
+    # Client is the same object to monte_carlo) must reproduce the serial runs bit for bit
+    import distributed  # in the test extra: a missing install fails here, not skips
+    kw = dict(model="table3.2-medium", seeds=[5, 6], duration=300.0)
+    with distributed.Client(processes=False, n_workers=1, threads_per_worker=2, dashboard_address=None) as client:
+        a = perf.monte_carlo(TRAJ["stationary"], scheduler=client, **kw)  # type: ignore[arg-type]
+    b = perf.monte_carlo(TRAJ["stationary"], scheduler="serial", **kw)  # type: ignore[arg-type]
+    np.testing.assert_array_equal(a.radii, b.radii)
+    assert a.seeds == [5, 6] and a.radii.shape == (2, 31)
+
+
 def test_monte_carlo_refuses_bad_arguments() -> None:
     with pytest.raises(ValueError, match="output_interval"):
         perf.monte_carlo(TRAJ["stationary"], model="ideal", runs=1, duration=60.0, output_interval=0.05, scheduler="serial")
