@@ -356,3 +356,12 @@ def test_pdev_sigmatheta_and_stddev_nbs14() -> None:
     np.testing.assert_allclose(got, r["devs_tau_1_10_100"]["STDDEV_sample"], rtol=1e-6)
     with pytest.raises(ValueError, match="pdev"):
         al.adev_ci(y, 1.0, deviation="pdev")
+
+
+def test_htotdev_nbs14_published_with_the_white_fm_bias_correction() -> None:
+    r = _ref()["NBS14_10point"]
+    _, got = al.deviation(np.array(r["freq"]), 1.0, [1.0, 2.0], kind="htotdev")
+    want = np.array(r["devs_tau1_tau2"]["HTOTDEV_published"])
+    # tau = tau0 is the plain Hadamard deviation; beyond it SP1065 prints the value divided by
+    # sqrt(1 - 0.005), its white-FM bias correction, which the core does not apply
+    np.testing.assert_allclose(got / np.array([1.0, np.sqrt(1.0 - 0.005)]), want, rtol=2e-7)

@@ -37,7 +37,7 @@ from ._validate import as_array
 
 FloatArray = NDArray[np.float64]
 Taus = ArrayLike | Literal["decade", "octave"] | None
-DevKind = Literal["adev", "mdev", "hdev", "adev_nonoverlapping", "hdev_nonoverlapping", "tdev", "totdev", "pdev", "stddev"]
+DevKind = Literal["adev", "mdev", "hdev", "adev_nonoverlapping", "hdev_nonoverlapping", "tdev", "totdev", "pdev", "stddev", "htotdev"]
 #: Deviations whose largest factor is (N-1)/2 (the rest: (N-1)/3).
 _HALF_RANGE = ("adev", "adev_nonoverlapping", "totdev", "pdev", "stddev")
 
@@ -222,10 +222,13 @@ def deviation(
     ``m`` samples apart, the original definitions), ``"tdev"`` (time deviation, phase units)
     , ``"totdev"`` (total deviation), ``"pdev"`` (parabolic deviation, Vernotte et al. 2016;
     = adev at ``m = 1``) or ``"stddev"`` (sample standard deviation of non-overlapping
-    tau-averages, N-1 denominator; not a stable statistic for drifting noise). Same shapes,
+    tau-averages, N-1 denominator; not a stable statistic for drifting noise) or ``"htotdev"``
+    (Hadamard total deviation, SP1065 §5.2.14, without the bias correction SP1065's tables
+    apply; O(N·m) per tau, for short records). Same shapes,
     units and ``taus`` rules as :func:`adev` / :func:`adev_from_phase`; the largest usable
-    tau is ``(N-1)·dt/3`` for mdev, hdev, hdev_nonoverlapping and tdev and ``(N-1)·dt/2``
-    for the others (N phase points). No confidence intervals for pdev and stddev.
+    tau is ``(N-1)·dt/3`` for mdev, hdev, hdev_nonoverlapping, tdev and htotdev and
+    ``(N-1)·dt/2`` for the others (N phase points). No confidence intervals for pdev, stddev and
+    htotdev.
     """
     if kind not in typing.get_args(DevKind):
         raise ValueError(f"`kind` must be one of {', '.join(typing.get_args(DevKind))}; got {kind!r}")
@@ -255,7 +258,10 @@ def noise_exponent(taus: ArrayLike, dev: ArrayLike, *, deviation: DevKind = "ade
     # family's slopes (non-overlapping and total as adev, hdev_nonoverlapping as hdev)
     if deviation == "tdev":
         d = d / t
-    family = {"tdev": "mdev", "pdev": "mdev", "totdev": "adev", "stddev": "adev", "adev_nonoverlapping": "adev", "hdev_nonoverlapping": "hdev"}
+    family = {
+        "tdev": "mdev", "pdev": "mdev", "totdev": "adev", "stddev": "adev",
+        "adev_nonoverlapping": "adev", "hdev_nonoverlapping": "hdev", "htotdev": "hdev",
+    }  # fmt: skip
     deviation = family.get(deviation, deviation)  # type: ignore[assignment]
     lt, ld = np.log10(t), np.log10(d)
     s = np.empty_like(lt)

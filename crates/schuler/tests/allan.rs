@@ -97,6 +97,33 @@ fn naive_stddev(y: &[f64], m: usize) -> f64 {
     (means.iter().map(|v| (v - mu).powi(2)).sum::<f64>() / (means.len() - 1) as f64).sqrt()
 }
 
+/// Hadamard total deviation by SP1065 §5.2.14 with explicit arrays: for every run of 3m rate
+/// values, remove the half-average drift, reflect to 9m values, average 6m squared Hadamard
+/// differences of m-means; HDEV at m = 1.
+fn naive_htotdev(y: &[f64], m: usize) -> f64 {
+    if m == 1 {
+        return naive_hdev(y, 1);
+    }
+    let l = 3 * m;
+    let h = l / 2;
+    let sep = if l % 2 == 0 { (l / 2) as f64 } else { (l + 1) as f64 / 2.0 };
+    let mut acc = 0.0;
+    let runs = y.len() - l + 1;
+    for n in 0..runs {
+        let sub = &y[n..n + l];
+        let slope = (window_mean(sub, l - h, h) - window_mean(sub, 0, h)) / sep;
+        let z: Vec<f64> = sub.iter().enumerate().map(|(k, v)| v - slope * k as f64).collect();
+        let mut ext: Vec<f64> = z.iter().rev().copied().collect();
+        ext.extend(&z);
+        ext.extend(z.iter().rev());
+        let s: f64 = (0..6 * m)
+            .map(|i| (window_mean(&ext, i + 2 * m, m) - 2.0 * window_mean(&ext, i + m, m) + window_mean(&ext, i, m)).powi(2))
+            .sum();
+        acc += s / (6 * m) as f64;
+    }
+    (acc / runs as f64 / 6.0).sqrt()
+}
+
 /// Deterministic pseudo-random samples (Park–Miller, as NBS14) mapped to [−0.5, 0.5) plus a bias.
 fn lcg(n: usize, seed: u64, bias: f64) -> Vec<f64> {
     let mut s = seed;
@@ -131,6 +158,7 @@ fn kernels_match_naive_reference() {
                 Deviation::Total => naive_totdev(&y, mi, dt),
                 Deviation::Parabolic => naive_pdev(&y, mi, dt),
                 Deviation::StdDev => naive_stddev(&y, mi),
+                Deviation::HadamardTotal => naive_htotdev(&y, mi),
             };
             assert!(rel(*g, want) < 1e-11, "{kind:?} m={mi}: {g} vs {want}");
         }
@@ -268,6 +296,12 @@ fn nbs14_10_point_published_values() {
             assert!((got[i] - want[i]).abs() <= last_digit_unit(want[i]), "{kind:?} m={}: {} vs {}", m[i], got[i], want[i]);
         }
     }
+    // the published HTOTDEV (70.80607, 91.16396) carries the white-FM bias correction
+    // 1/√(1 − 0.005) at m ≥ 2 (SP1065 §5.2.14); the core returns the uncorrected value
+    let h = deviation_from_rate(Deviation::HadamardTotal, &y, 1, 1.0, &m).unwrap();
+    assert!((h[0] - 70.80607).abs() <= last_digit_unit(70.80607), "{h:?}");
+    let corrected = h[1] / (1.0f64 - 0.005).sqrt();
+    assert!((corrected - 91.16396).abs() <= last_digit_unit(91.16396), "{corrected}");
 }
 
 /// Alternating ±a around a bias b: ADEV(m odd) = √2·a/m, ADEV(m even) = 0, whatever b.

@@ -46,11 +46,13 @@ pub enum Deviation {
     Parabolic,
     /// Sample standard deviation (N−1 denominator) of the means over non-overlapping windows.
     StdDev,
+    /// Hadamard total deviation (SP1065 §5.2.14), without bias correction; HDEV at m = 1.
+    HadamardTotal,
 }
 
 impl Deviation {
     /// Every deviation and the name the bindings use for it.
-    pub const NAMES: [(&'static str, Deviation); 9] = [
+    pub const NAMES: [(&'static str, Deviation); 10] = [
         ("adev", Self::Allan),
         ("mdev", Self::Modified),
         ("hdev", Self::Hadamard),
@@ -60,6 +62,7 @@ impl Deviation {
         ("totdev", Self::Total),
         ("pdev", Self::Parabolic),
         ("stddev", Self::StdDev),
+        ("htotdev", Self::HadamardTotal),
     ];
 
     /// Parses one of the names in [`Deviation::NAMES`].
@@ -76,7 +79,7 @@ impl Deviation {
     /// Order of the phase difference: 3 for the Hadamard deviations, else 2.
     pub fn order(self) -> usize {
         match self {
-            Self::Hadamard | Self::HadamardNonOverlapping => 3,
+            Self::Hadamard | Self::HadamardNonOverlapping | Self::HadamardTotal => 3,
             _ => 2,
         }
     }
@@ -90,13 +93,14 @@ impl Deviation {
     pub fn max_m(self, n_phase: usize) -> usize {
         match self {
             Self::Allan | Self::AllanNonOverlapping | Self::Total | Self::Parabolic | Self::StdDev => n_phase.saturating_sub(1) / 2,
-            Self::Modified | Self::Time | Self::Hadamard | Self::HadamardNonOverlapping => n_phase.saturating_sub(1) / 3,
+            Self::Modified | Self::Time | Self::Hadamard | Self::HadamardNonOverlapping | Self::HadamardTotal => n_phase.saturating_sub(1) / 3,
         }
     }
 
     /// Number of squared terms averaged at factor `m`: `N−2m` (Allan, parabolic), `N−3m+1`
     /// (modified, time), `N−3m`, `⌊(N−1)/m⌋ − 1`, `⌊(N−1)/m⌋ − 2` (non-overlapping), `N−2`
-    /// (total), `⌊(N−1)/m⌋` windows (standard deviation); 0 if invalid.
+    /// (total), `⌊(N−1)/m⌋` windows (standard deviation), `N−3m` subsequences (Hadamard total);
+    /// 0 if invalid.
     pub fn terms(self, n_phase: usize, m: usize) -> usize {
         if m == 0 || m > self.max_m(n_phase) {
             return 0;
@@ -105,7 +109,7 @@ impl Deviation {
             Self::Allan | Self::Parabolic => n_phase - 2 * m,
             Self::StdDev => (n_phase - 1) / m,
             Self::Modified | Self::Time => n_phase + 1 - 3 * m,
-            Self::Hadamard => n_phase - 3 * m,
+            Self::Hadamard | Self::HadamardTotal => n_phase - 3 * m,
             Self::AllanNonOverlapping => (n_phase - 1) / m - 1,
             Self::HadamardNonOverlapping => (n_phase - 1) / m - 2,
             Self::Total => n_phase - 2,
@@ -326,12 +330,12 @@ fn sum_sq(x: &[f64], m: &[usize], order: usize) -> Vec<f64> {
 }
 
 /// Compensated Σ of `term(j)` over `j in 0..count`, in blocks.
-fn sum_terms(count: usize, term: impl Fn(usize) -> f64) -> f64 {
+fn sum_terms(count: usize, mut term: impl FnMut(usize) -> f64) -> f64 {
     let (mut total, mut comp) = (0.0, 0.0);
     let mut s = 0;
     while s < count {
         let e = (s + BLOCK).min(count);
-        neumaier(&mut total, &mut comp, (s..e).map(&term).sum());
+        neumaier(&mut total, &mut comp, (s..e).map(&mut term).sum());
         s = e;
     }
     total + comp
@@ -416,6 +420,40 @@ fn sum_sq_window_means(x: &[f64], m: usize, tau: f64) -> f64 {
     })
 }
 
+/// Σ over the `N−3m` subsequences of `(1/6m) Σ_{i<6m} H_i²` for the Hadamard total variance
+/// (SP1065 §5.2.14, `m ≥ 2`): each run of 3m rate values `y_k = (x_{k+1} − x_k)/τ0` loses its
+/// linear drift (the half-average slope: the means of its first and last ⌊3m/2⌋ values over
+/// their separation, 3m/2 or (3m+1)/2), is extended by uninverted even reflection to 9m values
+/// `[z reversed, z, z reversed]`, and gives 6m Hadamard second differences `H_i = ȳ_{i+2m} −
+/// 2ȳ_{i+m} + ȳ_i` of m-averages. O(m) per subsequence, so O(N·m) per factor: meant for the
+/// records of frequency-standard work, not 1e8 samples at long τ.
+fn sum_sq_hadamard_total(x: &[f64], m: usize, dt: f64) -> f64 {
+    let len = 3 * m;
+    let half = len / 2;
+    let sep = if len % 2 == 0 { half as f64 } else { (len + 1) as f64 / 2.0 };
+    let mut z = vec![0.0; len];
+    let mut prefix = vec![0.0; 9 * m + 1];
+    sum_terms(x.len() - len, |n| {
+        for (k, v) in z.iter_mut().enumerate() {
+            *v = (x[n + k + 1] - x[n + k]) / dt;
+        }
+        let mean1 = z[..half].iter().sum::<f64>() / half as f64;
+        let mean2 = z[len - half..].iter().sum::<f64>() / half as f64;
+        let slope = (mean2 - mean1) / sep;
+        for (k, v) in z.iter_mut().enumerate() {
+            *v -= slope * k as f64;
+        }
+        // prefix sums of [z reversed, z, z reversed]
+        let ext = |j: usize| if (len..2 * len).contains(&j) { z[j - len] } else { z[len - 1 - j % len] };
+        for j in 0..9 * m {
+            prefix[j + 1] = prefix[j] + ext(j);
+        }
+        let avg = |i: usize| (prefix[i + m] - prefix[i]) / m as f64;
+        let s: f64 = (0..6 * m).map(|i| (avg(i + 2 * m) - 2.0 * avg(i + m) + avg(i)).powi(2)).sum();
+        s / (6 * m) as f64
+    })
+}
+
 /// Deviation values from checked inputs.
 fn devs_unchecked(kind: Deviation, x: &[f64], dt: f64, m: &[usize]) -> Vec<f64> {
     let n = x.len();
@@ -429,6 +467,8 @@ fn devs_unchecked(kind: Deviation, x: &[f64], dt: f64, m: &[usize]) -> Vec<f64> 
         Deviation::Total => m.iter().map(|&mt| sum_sq_total(x, mt)).collect(),
         Deviation::Parabolic => m.iter().map(|&mt| if mt == 1 { sum_sq(x, &[1], 2)[0] } else { sum_sq_parabolic(x, mt) }).collect(),
         Deviation::StdDev => m.iter().map(|&mt| sum_sq_window_means(x, mt, mt as f64 * dt)).collect(),
+        // at m = 1 the Hadamard total deviation is the Hadamard deviation (SP1065 Table 30)
+        Deviation::HadamardTotal => m.iter().map(|&mt| if mt == 1 { sum_sq(x, &[1], 3)[0] } else { sum_sq_hadamard_total(x, mt, dt) }).collect(),
     };
     m.iter()
         .zip(sums)
@@ -445,6 +485,9 @@ fn devs_unchecked(kind: Deviation, x: &[f64], dt: f64, m: &[usize]) -> Vec<f64> 
                 Deviation::Parabolic if mt == 1 => sum / (2.0 * tau * tau * terms),
                 Deviation::Parabolic => 72.0 * sum / (terms * (mt as f64).powi(4) * tau * tau),
                 Deviation::StdDev => sum / (terms - 1.0),
+                Deviation::HadamardTotal if mt == 1 => sum / (6.0 * tau * tau * terms),
+                // the sum already holds rate units squared (mean over i per subsequence)
+                Deviation::HadamardTotal => sum / (6.0 * terms),
             };
             var.sqrt()
         })

@@ -121,8 +121,8 @@ pub fn edf_greenhall(kind: Deviation, alpha: i32, m: usize, n_phase: usize) -> R
         Deviation::Total => {
             return Err(Error::OutOfRange { arg: "kind", message: "Greenhall's EDF does not cover the total deviation; use edf_total".into() })
         }
-        Deviation::Parabolic | Deviation::StdDev => {
-            return Err(Error::OutOfRange { arg: "kind", message: "no EDF is implemented for pdev and stddev".into() })
+        Deviation::Parabolic | Deviation::StdDev | Deviation::HadamardTotal => {
+            return Err(Error::OutOfRange { arg: "kind", message: "no EDF is implemented for pdev, stddev and htotdev".into() })
         }
         _ => {}
     }
