@@ -430,7 +430,7 @@ fn sum_sq_window_means(x: &[f64], m: usize, tau: f64) -> f64 {
 fn sum_sq_hadamard_total(x: &[f64], m: usize, dt: f64) -> f64 {
     let len = 3 * m;
     let half = len / 2;
-    let sep = if len % 2 == 0 { half as f64 } else { (len + 1) as f64 / 2.0 };
+    let sep = if len.is_multiple_of(2) { half as f64 } else { (len + 1) as f64 / 2.0 };
     let mut z = vec![0.0; len];
     let mut prefix = vec![0.0; 9 * m + 1];
     sum_terms(x.len() - len, |n| {
