@@ -131,6 +131,17 @@ def trajectory_state(
     earth_rate: float | None = None,
 ) -> dict[str, NDArray[np.float64]]: ...
 def trajectory_figure8_segments(speed: float, turn_rate: float, transition: float, laps: int) -> NDArray[np.float64]: ...
+def trajectory_polar_circling(
+    north: bool,
+    radius: float,
+    period: float,
+    lon_rate: float,
+    alt: float,
+    roll_amplitude: float,
+    dt: float,
+    n: int,
+    subsamples: int = 1,
+) -> dict[str, _TrajAny]: ...
 
 # --- imu ---
 from typing import Any as _Any

@@ -46,6 +46,7 @@ __all__ = [
     "coordinated_turn",
     "climb",
     "figure8",
+    "polar_circling",
     "coning",
     "sculling",
     "rocking",
@@ -295,6 +296,12 @@ class ImuData:
     dt: float
     subsamples: int
     meta: dict[str, float] = field(default_factory=dict)
+    #: ECEF truth (n+1, 3) m, (n+1, 3) m/s, (n+1, 4) ``q_eb``: regular over the poles, where
+    #: ``lon``/``v_n``/``q_nb`` depend on the longitude ``ecef_to_lla`` picks on the axis. Set by
+    #: :func:`polar_circling` only.
+    r_e: FloatArray | None = None
+    v_e: FloatArray | None = None
+    q_eb: FloatArray | None = None
 
     def __len__(self) -> int:
         return int(self.theta_b.shape[0])
@@ -431,6 +438,44 @@ def generate(
         subsamples=k,
         meta={"g0": float(d["g0"]), "max_step": float(d["max_step"])},
     )
+
+
+def polar_circling(
+    *,
+    rate_hz: float,
+    duration: float,
+    north: bool = True,
+    radius: float = 20_000.0,
+    period: float = 600.0,
+    lon_rate: float = 2.0 * math.pi / 3600.0,
+    alt: float = 1500.0,
+    roll_amplitude: float = 0.05,
+    subsamples: int = 1,
+) -> ImuData:
+    """Truth and ideal IMU of a vehicle circling over a pole, formulated in ECEF.
+
+    Latitude ``±pi/2 + (radius/R_pole)·sin(2 pi t/period - pi/2)`` (starts ``radius`` m on the
+    near side and crosses the pole twice per period), the meridian plane turning at
+    ``lon_rate`` rad/s so each crossing follows another meridian; height ``alt`` m; body x along
+    increasing latitude with a roll oscillation of ``roll_amplitude`` rad at 0.2 Hz and pitch a
+    quarter of it at 0.13 Hz. Increments come from the same quadrature as :func:`generate`.
+    The NED navigator cannot pass the poles; run ``strapdown.integrate(..., frame="wander")`` or
+    ``"ecef"`` and compare positions in ECEF (``r_e``), not in latitude/longitude.
+    """
+    n = _sample_count(rate_hz, duration)
+    if not isinstance(subsamples, (int, np.integer)) or subsamples < 1:
+        raise ValueError(f"`subsamples` must be an integer >= 1, got {subsamples!r}")
+    args = {name: _finite(name, v) for name, v in (("radius", radius), ("period", period), ("lon_rate", lon_rate), ("alt", alt), ("roll_amplitude", roll_amplitude))}
+    d = _core.trajectory_polar_circling(bool(north), args["radius"], args["period"], args["lon_rate"], args["alt"], args["roll_amplitude"], 1.0 / rate_hz, n, int(subsamples))
+    e = d["euler"]
+    k = int(subsamples)
+    return ImuData(
+        t=d["t"], lat=d["lat"], lon=d["lon"], alt=d["alt"], v_n=d["v_n"], q_nb=d["q_nb"],
+        roll=np.ascontiguousarray(e[:, 0]), pitch=np.ascontiguousarray(e[:, 1]), yaw=np.ascontiguousarray(e[:, 2]),
+        w_ib_b=d["w_ib_b"], f_ib_b=d["f_ib_b"], theta_b=d["theta_b"], dv_b=d["dv_b"],
+        theta_sub=d["theta_sub"].reshape(n, k, 3), dv_sub=d["dv_sub"].reshape(n, k, 3),
+        dt=float(d["dt"]), subsamples=k, r_e=d["r_e"], v_e=d["v_e"], q_eb=d["q_eb"],
+    )  # fmt: skip
 
 
 def state(traj: Trajectory, t: ArrayLike, *, earth_rate: float | None = None) -> dict[str, FloatArray]:

@@ -9,7 +9,7 @@ use pyo3::types::PyDict;
 use schuler::earth::normal_gravity::NormalGravity;
 use schuler::earth::Ellipsoid;
 use schuler::trajectory::scenarios::figure8_segments;
-use schuler::trajectory::{generate_with, GenOptions, Oscillation, Segment, Start, Trajectory};
+use schuler::trajectory::{generate_with, EcefTrajectory, GenOptions, Oscillation, Segment, Start, Trajectory};
 
 use crate::convert::{rows_to_py, slice1, slice2, to_py_err, vec_to_py};
 
@@ -140,7 +140,53 @@ fn trajectory_figure8_segments<'py>(py: Python<'py>, speed: f64, turn_rate: f64,
     rows_to_py(py, flat, 5)
 }
 
+/// `n` intervals of `dt` s (each split in `subsamples`) of the ECEF-formulated circling over a
+/// pole (`schuler::trajectory::EcefTrajectory::polar_circling`): a dict of arrays with the
+/// keys of `trajectory_generate` plus `r_e`, `v_e` (n+1, 3) and `q_eb` (n+1, 4).
+#[pyfunction]
+#[pyo3(signature = (north, radius, period, lon_rate, alt, roll_amplitude, dt, n, subsamples=1))]
+#[allow(clippy::too_many_arguments)]
+fn trajectory_polar_circling<'py>(
+    py: Python<'py>,
+    north: bool,
+    radius: f64,
+    period: f64,
+    lon_rate: f64,
+    alt: f64,
+    roll_amplitude: f64,
+    dt: f64,
+    n: usize,
+    subsamples: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    let tr = EcefTrajectory::polar_circling(north, radius, period, lon_rate, alt, roll_amplitude).map_err(to_py_err)?;
+    let rec = py.detach(|| tr.record(dt, n, subsamples)).map_err(to_py_err)?;
+    let d = PyDict::new(py);
+    d.set_item("dt", dt)?;
+    d.set_item("t", vec_to_py(py, rec.t))?;
+    for (key, v) in [("lat", rec.lat), ("lon", rec.lon), ("alt", rec.alt)] {
+        d.set_item(key, vec_to_py(py, v))?;
+    }
+    for (key, v, w) in [
+        ("r_e", rec.r_e, 3),
+        ("v_e", rec.v_e, 3),
+        ("q_eb", rec.q_eb, 4),
+        ("v_n", rec.v_n, 3),
+        ("q_nb", rec.q_nb, 4),
+        ("euler", rec.euler, 3),
+        ("w_ib_b", rec.w_ib_b, 3),
+        ("f_ib_b", rec.f_ib_b, 3),
+        ("theta_b", rec.theta_b, 3),
+        ("dv_b", rec.dv_b, 3),
+        ("theta_sub", rec.theta_sub, 3),
+        ("dv_sub", rec.dv_sub, 3),
+    ] {
+        d.set_item(key, rows_to_py(py, v, w)?)?;
+    }
+    Ok(d)
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(trajectory_polar_circling, m)?)?;
     m.add_function(wrap_pyfunction!(trajectory_generate, m)?)?;
     m.add_function(wrap_pyfunction!(trajectory_figure8_segments, m)?)?;
     m.add_function(wrap_pyfunction!(trajectory_state, m)?)?;

@@ -80,7 +80,7 @@ pub fn check_latitude(arg: &'static str, lat: f64) -> Result<()> {
 
 /// Refuses a slice whose length is not a multiple of `width` (row-major (n, width) data).
 pub fn check_rows(arg: &'static str, values: &[f64], width: usize) -> Result<usize> {
-    if values.len() % width == 0 {
+    if values.len().is_multiple_of(width) {
         Ok(values.len() / width)
     } else {
         Err(Error::Shape {
