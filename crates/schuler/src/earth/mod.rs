@@ -4,6 +4,7 @@
 pub mod wgs84;
 pub mod radii;
 pub mod nav_rates;
+pub mod ned_anchor;
 pub mod geodetic;
 pub mod local_frames;
 pub mod normal_gravity;

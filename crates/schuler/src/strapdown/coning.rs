@@ -183,6 +183,9 @@ pub fn interval_increments(
     hist: &mut ConingHistory,
 ) -> Result<(Vector3<f64>, Vector3<f64>)> {
     let m = theta.len();
+    if m == 1 && alg != Coning::Exact {
+        return Ok(increments_one(alg, dt, &theta[0], &dv[0], hist));
+    }
     let mut th = Vector3::zeros();
     let mut v = Vector3::zeros();
     for i in 0..m {
@@ -193,7 +196,7 @@ pub fn interval_increments(
     let mut dv_sf = v + 0.5 * th.cross(&v);
     if alg != Coning::None {
         // second-order rotation term (1/6) Δθ × (Δθ × Δv) of ∫ exp([α×]) f dt (module notes)
-        dv_sf += th.cross(&th.cross(&v)) / 6.0;
+        dv_sf += th.cross(&th.cross(&v)) * (1.0 / 6.0);
     }
     match alg {
         Coning::None => {}
@@ -224,11 +227,29 @@ pub fn interval_increments(
     Ok((phi, dv_sf))
 }
 
+// The constant factors multiply (1/6 and 1/12 rounded) instead of dividing: the same to one
+// rounding of a correction term ≲ 1e-6 of the increment, and off the divider.
+#[inline(always)]
 fn add_previous(phi: &mut Vector3<f64>, dv_sf: &mut Vector3<f64>, th: &Vector3<f64>, v: &Vector3<f64>, hist: &ConingHistory) {
     if hist.valid {
-        *phi += hist.theta.cross(th) / 12.0;
-        *dv_sf += (hist.theta.cross(v) + hist.dv.cross(th)) / 12.0;
+        *phi += hist.theta.cross(th) * (1.0 / 12.0);
+        *dv_sf += (hist.theta.cross(v) + hist.dv.cross(th)) * (1.0 / 12.0);
     }
+}
+
+/// [`interval_increments`] for one sub-sample and a closed-form algorithm (every algorithm
+/// but [`Coning::Exact`]): the same arithmetic without the sub-sample loop, for the per-step
+/// hot path. `th`, `v` the interval's increments (rad, m/s).
+#[inline(always)]
+pub(crate) fn increments_one(alg: Coning, dt: f64, th: &Vector3<f64>, v: &Vector3<f64>, hist: &mut ConingHistory) -> (Vector3<f64>, Vector3<f64>) {
+    let mut phi = *th;
+    let mut dv_sf = v + 0.5 * th.cross(v);
+    if alg != Coning::None {
+        dv_sf += th.cross(&th.cross(v)) * (1.0 / 6.0);
+        add_previous(&mut phi, &mut dv_sf, th, v, hist);
+    }
+    *hist = ConingHistory { valid: true, theta: *th, dv: *v, theta_last: *th, dv_last: *v, h_last: dt };
+    (phi, dv_sf)
 }
 
 /// Nodes (in units of the sub-interval h, interval start at 0) and cumulative increments of the

@@ -16,7 +16,7 @@ pub const QUAT_EXP_SERIES_BELOW_SQ: f64 = 0.07 * 0.07;
 /// Unit quaternion of the rotation vector `rv` (rad), `[cos(θ/2), rv sin(θ/2)/θ]`: for θ < 0.07
 /// rad the Taylor series in θ² through θ⁶ (exact to rounding, no square root), else
 /// [`quat_from_rotvec`]. One update interval rotates by ≪ 0.07 rad in any realistic motion.
-#[inline]
+#[inline(always)]
 pub fn quat_exp(rv: &Vector3<f64>) -> Quat {
     let t2 = rv.norm_squared();
     if t2 < QUAT_EXP_SERIES_BELOW_SQ {
@@ -35,11 +35,23 @@ pub const UNIT_NEWTON_BELOW: f64 = 1e-8;
 
 /// `q / |q|`: for `|q|² = 1 + ε` with `|ε| <` [`UNIT_NEWTON_BELOW`] (a product of unit
 /// quaternions) the scale `1.5 − 0.5 |q|²`, else the exact square root and division.
-#[inline]
+#[inline(always)]
 pub fn unit(q: Quat) -> Quat {
     let n2 = q.q0 * q.q0 + q.q1 * q.q1 + q.q2 * q.q2 + q.q3 * q.q3;
     let k = if (n2 - 1.0).abs() < UNIT_NEWTON_BELOW { 1.5 - 0.5 * n2 } else { 1.0 / n2.sqrt() };
     Quat::new(q.q0 * k, q.q1 * k, q.q2 * k, q.q3 * k)
+}
+
+/// Hamilton product `p ⊗ q`, the arithmetic of [`crate::attitude::quat_multiply`] (same
+/// operations in the same order, so bit-identical), always inlined into the step.
+#[inline(always)]
+pub fn qmul(p: Quat, q: Quat) -> Quat {
+    Quat::new(
+        p.q0 * q.q0 - p.q1 * q.q1 - p.q2 * q.q2 - p.q3 * q.q3,
+        p.q0 * q.q1 + p.q1 * q.q0 + p.q2 * q.q3 - p.q3 * q.q2,
+        p.q0 * q.q2 - p.q1 * q.q3 + p.q2 * q.q0 + p.q3 * q.q1,
+        p.q0 * q.q3 + p.q1 * q.q2 - p.q2 * q.q1 + p.q3 * q.q0,
+    )
 }
 
 #[cfg(test)]
@@ -75,6 +87,12 @@ mod tests {
         let rv = Vector3::new(0.05, 0.05, 0.03);
         assert!(rv.norm_squared() >= QUAT_EXP_SERIES_BELOW_SQ);
         assert_eq!(quat_exp(&rv), quat_from_rotvec(&rv));
+    }
+
+    #[test]
+    fn qmul_is_quat_multiply() {
+        let (p, q) = (Quat::new(0.5, -0.5, 0.7, 0.1), Quat::new(-0.3, 0.2, 0.9, -0.4));
+        assert_eq!(qmul(p, q), crate::attitude::quat_multiply(p, q));
     }
 
     /// The Newton scale agrees with `q/|q|` to 1 ulp inside its range, and the exact branch

@@ -6,12 +6,13 @@ use std::f64::consts::FRAC_PI_2;
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::coning::{interval_increments, ConingHistory, MAX_SUBSAMPLES};
-use super::kernels::{quat_exp, unit};
+use super::coning::{increments_one, interval_increments, Coning, ConingHistory, MAX_SUBSAMPLES};
+use super::kernels::{qmul, quat_exp, unit};
 use super::{Config, GravityEval, MechFrame, NavState, VerticalChannel};
 use crate::attitude::{dcm_from_quat, quat_from_dcm, quat_from_rotvec, quat_multiply, Quat};
 use crate::earth::geodetic::Geodetic;
 use crate::earth::local_frames::{dcm_ecef_to_ned, dcm_wander_to_ned};
+use crate::earth::ned_anchor::NedAnchor;
 use crate::earth::normal_gravity::NormalGravity;
 use crate::earth::Ellipsoid;
 use crate::error::check_finite;
@@ -59,6 +60,8 @@ pub struct Navigator {
     /// NED: transport rate w_en_n at the two previous mid-intervals (rad/s), extrapolated to
     /// this mid-interval for the velocity update.
     w_en_prev: [Vector3<f64>; 2],
+    /// NED: sin/cos of latitude and the radii about an anchor latitude (short series).
+    anchor: NedAnchor,
     gcache: GravityCache,
     hist: ConingHistory,
     /// Altimeter loop gains and accumulated vertical acceleration correction (down, m/s²).
@@ -129,11 +132,21 @@ impl GravityCache {
         GravityCache { mode, valid: false, lat0: 0.0, h0: 0.0, g0: Vector3::zeros(), d_lat: Vector3::zeros(), d_h: Vector3::zeros() }
     }
 
+    #[inline(always)]
     fn gravity_n(&mut self, grav: &NormalGravity, lat: f64, h: f64) -> Result<Vector3<f64>> {
         if self.mode == GravityEval::Exact {
             return Ok(v3(grav.gravity_n(lat, h)?));
         }
         if !self.valid || (lat - self.lat0).abs() > GRAVITY_CACHE_DLAT || (h - self.h0).abs() > GRAVITY_CACHE_DH {
+            self.refresh(grav, lat, h)?;
+        }
+        Ok(self.g0 + self.d_lat * (lat - self.lat0) + self.d_h * (h - self.h0))
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn refresh(&mut self, grav: &NormalGravity, lat: f64, h: f64) -> Result<()> {
+        {
             let g0 = v3(grav.gravity_n(lat, h)?);
             // central differences over the cache radius; one-sided at the poles
             let (la, lb) = ((lat + GRAVITY_CACHE_DLAT).min(FRAC_PI_2), (lat - GRAVITY_CACHE_DLAT).max(-FRAC_PI_2));
@@ -141,7 +154,7 @@ impl GravityCache {
             let d_h = (v3(grav.gravity_n(lat, h + GRAVITY_CACHE_DH)?) - v3(grav.gravity_n(lat, h - GRAVITY_CACHE_DH)?)) / (2.0 * GRAVITY_CACHE_DH);
             *self = GravityCache { mode: self.mode, valid: true, lat0: lat, h0: h, g0, d_lat, d_h };
         }
-        Ok(self.g0 + self.d_lat * (lat - self.lat0) + self.d_h * (h - self.h0))
+        Ok(())
     }
 }
 
@@ -184,6 +197,7 @@ impl Navigator {
             rho_prev: Vector3::zeros(),
             dpos_prev: Vector3::zeros(),
             w_en_prev: [Vector3::zeros(); 2],
+            anchor: NedAnchor::new(),
             gcache: GravityCache::new(cfg.gravity),
             hist: ConingHistory::default(),
             gains,
@@ -289,10 +303,14 @@ impl Navigator {
     }
 
     /// The step after the input checks: `th`, `dv` the sub-sample increments.
-    #[inline]
+    #[inline(always)]
     fn advance(&mut self, dt: f64, th: &[Vector3<f64>], dv: &[Vector3<f64>], alt_ref: Option<f64>) -> Result<()> {
         let mut hist = self.hist;
-        let (phi, dv_sf_b) = interval_increments(self.cfg.coning, dt, th, dv, &mut hist)?;
+        let (phi, dv_sf_b) = if th.len() == 1 && self.cfg.coning != Coning::Exact {
+            increments_one(self.cfg.coning, dt, &th[0], &dv[0], &mut hist)
+        } else {
+            interval_increments(self.cfg.coning, dt, th, dv, &mut hist)?
+        };
         let alt_ref = match self.cfg.vertical {
             VerticalChannel::Free => None,
             VerticalChannel::Altimeter { .. } => alt_ref,
@@ -315,6 +333,7 @@ impl Navigator {
 
     /// The altimeter loop on height `h` (m, up) and down velocity `v_d` (m/s) at the end of a
     /// step: returns the corrections (Δh, Δv_D) and updates the accumulated correction.
+    #[inline(always)]
     fn vertical_loop(&mut self, dt: f64, h: f64, alt_ref: Option<f64>) -> (f64, f64) {
         match alt_ref {
             None => (0.0, self.vbias * dt),
@@ -328,6 +347,7 @@ impl Navigator {
     }
 
     /// Velocity update common to all frames: `(I − ½[ζ×]) c_fb Δv_sf_b + (g − (2w_ie + w_ef) × v_mid) T`.
+    #[inline(always)]
     fn velocity_change(
         q: &Quat,
         dv_sf_b: &Vector3<f64>,
@@ -344,56 +364,72 @@ impl Navigator {
     }
 
     /// `q(k) = exp(−ζ) ⊗ q(k−1) ⊗ exp(φ)`, normalized.
+    #[inline(always)]
     fn attitude_update(q: Quat, zeta: &Vector3<f64>, phi: &Vector3<f64>) -> Quat {
         unit(quat_multiply(quat_multiply(quat_exp(&-zeta), q), quat_exp(phi)))
     }
 
+    /// The NED step in scalar form (the same formulas and order of operations as
+    /// [`Navigator::velocity_change`] and [`Navigator::attitude_update`], which the other frames
+    /// use): the state is read once, every intermediate stays in registers, and the state is
+    /// written only when no check has failed. Exact zeros (`w_ie_n[1]`) are not multiplied.
+    #[inline(always)]
     fn step_ned(&mut self, dt: f64, phi: &Vector3<f64>, dv_sf_b: &Vector3<f64>, alt_ref: Option<f64>) -> Result<Vector3<f64>> {
         let (lat, lon, h) = (self.pos.x, self.pos.y, self.pos.z);
-        let v0 = self.v;
+        let (v0x, v0y, v0z) = (self.v.x, self.v.y, self.v.z);
         // mid-interval point extrapolated from the previous step (second order)
-        let v_mid = v0 + 0.5 * self.dv_prev;
+        let (vmx, vmy, vmz) = (v0x + 0.5 * self.dv_prev.x, v0y + 0.5 * self.dv_prev.y, v0z + 0.5 * self.dv_prev.z);
         let lat_m = lat + 0.5 * self.dpos_prev.x;
         let h_m = h + 0.5 * self.dpos_prev.z;
-        // earth quantities at the mid-interval latitude, once: earth rate now, transport and
-        // geodetic rates at the mid-interval velocity below (checks the latitude)
         if lat_m.abs() > FRAC_PI_2 {
             return Err(pole_crossing(lat_m));
         }
-        let point = self.ell.ned_point(lat_m)?;
-        let w_ie = v3(point.w_ie_n);
+        // earth quantities at the mid-interval latitude (series about an anchor, checks the
+        // latitude); earth rate w_ie_n = [ω cos φ, 0, −ω sin φ]
+        let point = self.anchor.point(&self.ell, lat_m)?;
+        let (wie_x, wie_z) = (point.w_ie_n[0], point.w_ie_n[2]);
         // transport rate at this mid-interval t_{k−½}, extrapolated linearly from the two
         // previous mid-intervals t_{k−3/2}, t_{k−5/2}: 2 w(k−3/2) − w(k−5/2). (It enters the
         // velocity through the Coriolis/transport and ½ζ× terms. A half-step lag here, e.g.
         // 1.5 w0 − 0.5 w1, leaves a mean east bias −½T ω_turn tanφ ⟨v_N²⟩/R in a steady turn:
         // 2e-7 m/s², 0.23 m after 1 h; pinned by `coordinated_turn_and_climb_one_hour_100hz`.)
-        let w_en_v = 2.0 * self.w_en_prev[0] - self.w_en_prev[1];
+        let [wa, wb] = self.w_en_prev;
+        let (wvx, wvy, wvz) = (2.0 * wa.x - wb.x, 2.0 * wa.y - wb.y, 2.0 * wa.z - wb.z);
         let g = self.gcache.gravity_n(self.grav, lat_m, h_m)?;
-        let dv = Self::velocity_change(&self.q, dv_sf_b, &w_ie, &w_en_v, &g, &v_mid, dt);
-        let mut v1 = v0 + dv;
+        // velocity: (I − ½[ζ×]) c_nb Δv_sf_b + (g − (2 w_ie + w_en) × v_mid) T
+        let (zx, zy, zz) = ((wie_x + wvx) * dt, wvy * dt, (wie_z + wvz) * dt);
+        let r = self.q.rotate(dv_sf_b);
+        let (rx, ry, rz) = (r.x, r.y, r.z);
+        let (sx, sy, sz) = (rx - 0.5 * (zy * rz - zz * ry), ry - 0.5 * (zz * rx - zx * rz), rz - 0.5 * (zx * ry - zy * rx));
+        let (cx, cy, cz) = (2.0 * wie_x + wvx, wvy, 2.0 * wie_z + wvz);
+        let dvx = sx + (g.x - (cy * vmz - cz * vmy)) * dt;
+        let dvy = sy + (g.y - (cz * vmx - cx * vmz)) * dt;
+        let dvz = sz + (g.z - (cx * vmy - cy * vmx)) * dt;
+        let (v1x, v1y, mut v1z) = (v0x + dvx, v0y + dvy, v0z + dvz);
         // position (Eqs. 3.12-3.16): trapezoid on velocity, radii at the mid-interval point
-        let vbar = 0.5 * (v0 + v1);
-        let hbar = h - 0.5 * dt * vbar.z;
-        let r = point.rates(hbar, arr(&vbar))?;
-        let lat1 = lat + dt * r.rates.lat_rate;
+        let vbar = [0.5 * (v0x + v1x), 0.5 * (v0y + v1y), 0.5 * (v0z + v1z)];
+        let hbar = h - 0.5 * dt * vbar[2];
+        let rates = point.rates(hbar, vbar)?;
+        let lat1 = lat + dt * rates.rates.lat_rate;
         if lat1.abs() > FRAC_PI_2 {
             return Err(pole_crossing(lat1));
         }
-        let lon1 = wrap_lon(lon + dt * r.rates.lon_rate);
-        let mut h1 = h + dt * r.rates.alt_rate;
+        let lon1 = wrap_lon(lon + dt * rates.rates.lon_rate);
+        let mut h1 = h + dt * rates.rates.alt_rate;
         // attitude: navigation-frame rotation at the mid-interval state
-        let w_en = v3(r.w_en_n);
-        let q1 = Self::attitude_update(self.q, &((w_ie + w_en) * dt), phi);
+        let w_en = rates.w_en_n;
+        let zeta = Vector3::new((wie_x + w_en[0]) * dt, w_en[1] * dt, (wie_z + w_en[2]) * dt);
+        let q1 = unit(qmul(qmul(quat_exp(&-zeta), self.q), quat_exp(phi)));
         let dpos = Vector3::new(lat1 - lat, 0.0, h1 - h);
         let (dh, dvd) = self.vertical_loop(dt, h1, alt_ref);
         h1 += dh;
-        v1.z += dvd;
+        v1z += dvd;
         self.pos = Vector3::new(lat1, lon1, h1);
-        self.v = v1;
+        self.v = Vector3::new(v1x, v1y, v1z);
         self.q = q1;
         self.dpos_prev = dpos;
-        self.w_en_prev = [w_en, self.w_en_prev[0]];
-        Ok(v1 - v0)
+        self.w_en_prev = [v3(w_en), wa];
+        Ok(Vector3::new(v1x - v0x, v1y - v0y, v1z - v0z))
     }
 
     fn step_wander(&mut self, dt: f64, phi: &Vector3<f64>, dv_sf_b: &Vector3<f64>, alt_ref: Option<f64>) -> Result<Vector3<f64>> {
