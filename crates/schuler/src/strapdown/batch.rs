@@ -100,6 +100,19 @@ fn at_step(i: usize, e: Error) -> Error {
 
 /// Checks `values` (rows of `width`) for NaN/inf and names the first bad ROW in the error index.
 fn check_rows_finite(arg: &'static str, values: &[f64], width: usize) -> Result<()> {
+    // x·0 is NaN exactly for non-finite x: four independent sums vectorize; the search for the
+    // first bad value runs only when one is there
+    let mut acc = [0.0; 4];
+    let mut chunks = values.chunks_exact(4);
+    for c in &mut chunks {
+        for j in 0..4 {
+            acc[j] += c[j] * 0.0;
+        }
+    }
+    let tail = chunks.remainder().iter().fold(0.0, |a, x| a + x * 0.0);
+    if !(acc[0] + acc[1] + acc[2] + acc[3] + tail).is_nan() {
+        return Ok(());
+    }
     match values.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
         Some(k) => Err(Error::NonFinite { arg, index: k / width, value: values[k] }),
@@ -163,6 +176,25 @@ impl Navigator {
         let m = self.config().subsamples;
         let n = check_batch(m, dt, theta_b, dv_b, altimeter)?;
         out.reserve(n / output_every + 1);
+        #[cfg(target_arch = "x86_64")]
+        if super::navigator::has_avx() {
+            // SAFETY: the CPU reported AVX
+            return unsafe { self.steps_avx(dt, theta_b, dv_b, altimeter, output_every, out) };
+        }
+        self.run_loop(dt, theta_b, dv_b, altimeter, output_every, out)
+    }
+
+    /// [`Navigator::run_loop`] in the VEX encoding (see [`Navigator::step_avx`]; bit-identical).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn steps_avx(&mut self, dt: &[f64], theta_b: &[f64], dv_b: &[f64], altimeter: Option<&[f64]>, output_every: usize, out: &mut Solution) -> Result<()> {
+        self.run_loop(dt, theta_b, dv_b, altimeter, output_every, out)
+    }
+
+    /// The loop of [`Navigator::run`] over checked inputs.
+    #[inline(always)]
+    fn run_loop(&mut self, dt: &[f64], theta_b: &[f64], dv_b: &[f64], altimeter: Option<&[f64]>, output_every: usize, out: &mut Solution) -> Result<()> {
+        let m = self.config().subsamples;
         let w = 3 * m;
         // steps left until the global step count is the next multiple of output_every
         let every = output_every as u64;

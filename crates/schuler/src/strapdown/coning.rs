@@ -184,7 +184,9 @@ pub fn interval_increments(
 ) -> Result<(Vector3<f64>, Vector3<f64>)> {
     let m = theta.len();
     if m == 1 && alg != Coning::Exact {
-        return Ok(increments_one(alg, dt, &theta[0], &dv[0], hist));
+        let (phi, dv_sf, next) = increments_one(alg, dt, &theta[0], &dv[0], hist);
+        *hist = next;
+        return Ok((phi, dv_sf));
     }
     let mut th = Vector3::zeros();
     let mut v = Vector3::zeros();
@@ -239,17 +241,17 @@ fn add_previous(phi: &mut Vector3<f64>, dv_sf: &mut Vector3<f64>, th: &Vector3<f
 
 /// [`interval_increments`] for one sub-sample and a closed-form algorithm (every algorithm
 /// but [`Coning::Exact`]): the same arithmetic without the sub-sample loop, for the per-step
-/// hot path. `th`, `v` the interval's increments (rad, m/s).
+/// hot path. `th`, `v` the interval's increments (rad, m/s). Returns `(φ, Δv_sf, the history
+/// for the next interval)`.
 #[inline(always)]
-pub(crate) fn increments_one(alg: Coning, dt: f64, th: &Vector3<f64>, v: &Vector3<f64>, hist: &mut ConingHistory) -> (Vector3<f64>, Vector3<f64>) {
+pub(crate) fn increments_one(alg: Coning, dt: f64, th: &Vector3<f64>, v: &Vector3<f64>, hist: &ConingHistory) -> (Vector3<f64>, Vector3<f64>, ConingHistory) {
     let mut phi = *th;
     let mut dv_sf = v + 0.5 * th.cross(v);
     if alg != Coning::None {
         dv_sf += th.cross(&th.cross(v)) * (1.0 / 6.0);
         add_previous(&mut phi, &mut dv_sf, th, v, hist);
     }
-    *hist = ConingHistory { valid: true, theta: *th, dv: *v, theta_last: *th, dv_last: *v, h_last: dt };
-    (phi, dv_sf)
+    (phi, dv_sf, ConingHistory { valid: true, theta: *th, dv: *v, theta_last: *th, dv_last: *v, h_last: dt })
 }
 
 /// Nodes (in units of the sub-interval h, interval start at 0) and cumulative increments of the

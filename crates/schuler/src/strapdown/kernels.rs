@@ -13,12 +13,22 @@ use crate::attitude::{quat_from_rotvec, Quat};
 /// are below 5.6e-17 and 3.1e-18 there: under half an ulp of the result.
 pub const QUAT_EXP_SERIES_BELOW_SQ: f64 = 0.07 * 0.07;
 
+/// θ² below which [`quat_exp`] stops the series at θ²: θ < 1e-4 rad, where the first omitted
+/// terms, `θ⁴/384` of `cos(θ/2)` and `θ⁴/3 840` of `sin(θ/2)/θ`, are below 2.7e-19 and 2.7e-20
+/// (relative 5.3e-20): far under half an ulp.
+pub const QUAT_EXP_SHORT_BELOW_SQ: f64 = 1e-4 * 1e-4;
+
 /// Unit quaternion of the rotation vector `rv` (rad), `[cos(θ/2), rv sin(θ/2)/θ]`: for θ < 0.07
-/// rad the Taylor series in θ² through θ⁶ (exact to rounding, no square root), else
+/// rad the Taylor series in θ² through θ⁶ (through θ² below 1e-4 rad; exact to rounding, no
+/// square root), else
 /// [`quat_from_rotvec`]. One update interval rotates by ≪ 0.07 rad in any realistic motion.
 #[inline(always)]
 pub fn quat_exp(rv: &Vector3<f64>) -> Quat {
     let t2 = rv.norm_squared();
+    if t2 < QUAT_EXP_SHORT_BELOW_SQ {
+        // the navigation-frame rotation of a step (earth + transport rate, ~1e-6 rad)
+        return Quat::new(1.0 - t2 * (1.0 / 8.0), (0.5 - t2 * (1.0 / 48.0)) * rv.x, (0.5 - t2 * (1.0 / 48.0)) * rv.y, (0.5 - t2 * (1.0 / 48.0)) * rv.z);
+    }
     if t2 < QUAT_EXP_SERIES_BELOW_SQ {
         // cos(θ/2) = 1 − θ²/8 + θ⁴/384 − θ⁶/46 080, sin(θ/2)/θ = ½ − θ²/48 + θ⁴/3 840 − θ⁶/645 120
         let c = 1.0 - t2 * (1.0 / 8.0 - t2 * (1.0 / 384.0 - t2 * (1.0 / 46_080.0)));
@@ -71,7 +81,7 @@ mod tests {
         let dirs = [Vector3::new(1.0, 0.0, 0.0), Vector3::new(0.3, -0.8, 0.52).normalize(), Vector3::new(-0.1, 0.2, -0.97).normalize()];
         let thresh = QUAT_EXP_SERIES_BELOW_SQ.sqrt();
         for d in dirs {
-            for theta in [0.0_f64, 1e-12, 1e-8, 3e-6, 1e-3, 1.0001e-3, 0.01, 0.05, 0.9999 * thresh, thresh, 1.0001 * thresh, 0.3, 2.0] {
+            for theta in [0.0_f64, 1e-12, 1e-8, 3e-6, 0.9999e-4, 1e-4, 1.0001e-4, 1e-3, 1.0001e-3, 0.01, 0.05, 0.9999 * thresh, thresh, 1.0001 * thresh, 0.3, 2.0] {
                 let rv = d * theta;
                 let q = quat_exp(&rv);
                 assert!(max_diff(q, quat_from_rotvec(&rv)) <= 4.5e-16, "θ = {theta}");
