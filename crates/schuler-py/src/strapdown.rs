@@ -1,13 +1,12 @@
 //! Bindings of the strapdown navigator: the batch integration (GIL released) and the streaming
 //! `Navigator` class. Results come back as dicts of NumPy arrays; the Python layer wraps them.
 
-use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use schuler::attitude::batch::euler_from_quat_batch;
 use schuler::attitude::Quat;
-use schuler::strapdown::{increments_from_rates, Coning, Config, GravityEval, MechFrame, NavState, Navigator, RateMethod, Solution, VerticalChannel};
+use schuler::strapdown::{euler_rows, increments_from_rates, integrate_into, output_rows, SolutionRows, Coning, Config, GravityEval, MechFrame, NavState, Navigator, RateMethod, Solution, VerticalChannel};
 
 use crate::convert::{rows_to_py, slice1, slice2, to_py_err, vec_to_py};
 
@@ -34,11 +33,20 @@ fn init_state(lat: f64, lon: f64, alt: f64, v_n: &[f64], q_nb: &[f64]) -> PyResu
     Ok(NavState { lat, lon, alt, v_n: [v_n[0], v_n[1], v_n[2]], q_nb: Quat::new(q_nb[0], q_nb[1], q_nb[2], q_nb[3]) })
 }
 
-/// Moves a solution into a dict of arrays (with roll, pitch, yaw from q_nb).
-fn solution_to_py<'py>(py: Python<'py>, s: Solution) -> PyResult<Bound<'py, PyDict>> {
+/// Roll, pitch, yaw of a solution's `q_nb` rows (one pass after the loop; callers run it
+/// without the GIL).
+type Angles = (Vec<f64>, Vec<f64>, Vec<f64>);
+
+fn angles(s: &Solution) -> Angles {
     let n = s.len();
     let (mut roll, mut pitch, mut yaw) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    euler_from_quat_batch(&s.q_nb, &mut roll, &mut pitch, &mut yaw).map_err(to_py_err)?;
+    euler_rows(&s.q_nb, &mut roll, &mut pitch, &mut yaw);
+    (roll, pitch, yaw)
+}
+
+/// Moves a solution and its Euler angles into a dict of arrays.
+fn solution_to_py<'py>(py: Python<'py>, s: Solution, (roll, pitch, yaw): Angles) -> PyResult<Bound<'py, PyDict>> {
+    let n = s.len();
     let d = PyDict::new(py);
     d.set_item("t", vec_to_py(py, s.t))?;
     d.set_item("lat", vec_to_py(py, s.lat))?;
@@ -90,10 +98,66 @@ fn strapdown_integrate<'py>(
         Some(a) => Some(slice1("altimeter", a)?),
         None => None,
     };
-    let sol = py
-        .detach(|| schuler::strapdown::integrate(cfg, init, dt, th, dv, alt_ref, output_every, extras))
+    if !extras {
+        return integrate_to_arrays(py, cfg, init, (dt, th, dv, alt_ref), output_every);
+    }
+    let (sol, e) = py
+        .detach(|| {
+            let sol = schuler::strapdown::integrate(cfg, init, dt, th, dv, alt_ref, output_every, extras)?;
+            let e = angles(&sol);
+            Ok::<_, schuler::Error>((sol, e))
+        })
         .map_err(to_py_err)?;
-    solution_to_py(py, sol)
+    solution_to_py(py, sol, e)
+}
+
+/// `dt`, `theta_b`, `dv_b`, `altimeter` as flat slices.
+type Inputs<'a> = (&'a [f64], &'a [f64], &'a [f64], Option<&'a [f64]>);
+
+/// The batch without extras, written straight into NumPy arrays allocated here (no second
+/// copy of every row, NumPy's allocator for the large buffers), Euler angles in one pass after
+/// the loop, all without the GIL.
+fn integrate_to_arrays<'py>(
+    py: Python<'py>,
+    cfg: Config,
+    init: NavState,
+    (dt, th, dv, alt_ref): Inputs<'_>,
+    output_every: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    let rows = output_rows(th.len() / 3, cfg.subsamples, output_every);
+    let col = || PyArray1::<f64>::zeros(py, rows, false);
+    let (t, lat, lon, alt, roll, pitch, yaw) = (col(), col(), col(), col(), col(), col(), col());
+    let v_n = PyArray2::<f64>::zeros(py, [rows, 3], false);
+    let q_nb = PyArray2::<f64>::zeros(py, [rows, 4], false);
+    let contiguous = |_| PyValueError::new_err("internal: output array not contiguous");
+    // SAFETY: the arrays were created above and no other reference to them exists yet
+    let out = unsafe {
+        (
+            SolutionRows {
+                t: t.as_slice_mut().map_err(contiguous)?,
+                lat: lat.as_slice_mut().map_err(contiguous)?,
+                lon: lon.as_slice_mut().map_err(contiguous)?,
+                alt: alt.as_slice_mut().map_err(contiguous)?,
+                v_n: v_n.as_slice_mut().map_err(contiguous)?,
+                q_nb: q_nb.as_slice_mut().map_err(contiguous)?,
+            },
+            (roll.as_slice_mut().map_err(contiguous)?, pitch.as_slice_mut().map_err(contiguous)?, yaw.as_slice_mut().map_err(contiguous)?),
+        )
+    };
+    py.detach(move || {
+        let (mut rows, (r, p, y)) = out;
+        integrate_into(cfg, init, dt, th, dv, alt_ref, output_every, &mut rows)?;
+        euler_rows(rows.q_nb, r, p, y);
+        Ok::<_, schuler::Error>(())
+    })
+    .map_err(to_py_err)?;
+    let d = PyDict::new(py);
+    for (k, v) in [("t", t), ("lat", lat), ("lon", lon), ("alt", alt), ("roll", roll), ("pitch", pitch), ("yaw", yaw)] {
+        d.set_item(k, v)?;
+    }
+    d.set_item("v_n", v_n)?;
+    d.set_item("q_nb", q_nb)?;
+    Ok(d)
 }
 
 /// Increments (theta_b, dv_b) from sampled rates; see `schuler.strapdown.increments_from_rates`.
@@ -166,8 +230,13 @@ impl PyNavigator {
         };
         let nav = &mut self.nav;
         let mut out = Solution::new(extras);
-        py.detach(|| nav.run(dt, th, dv, alt_ref, output_every, &mut out)).map_err(to_py_err)?;
-        solution_to_py(py, out)
+        let e = py
+            .detach(|| {
+                nav.run(dt, th, dv, alt_ref, output_every, &mut out)?;
+                Ok::<_, schuler::Error>(angles(&out))
+            })
+            .map_err(to_py_err)?;
+        solution_to_py(py, out, e)
     }
 
     /// Current state: dict with one row (`extras` adds the last-step outputs).
@@ -175,7 +244,8 @@ impl PyNavigator {
     fn state<'py>(&self, py: Python<'py>, extras: bool) -> PyResult<Bound<'py, PyDict>> {
         let mut out = Solution::new(extras);
         out.push(&self.nav).map_err(to_py_err)?;
-        solution_to_py(py, out)
+        let e = angles(&out);
+        solution_to_py(py, out, e)
     }
 
     /// Time since the start, s.

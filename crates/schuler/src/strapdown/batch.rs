@@ -176,6 +176,11 @@ impl Navigator {
         let m = self.config().subsamples;
         let n = check_batch(m, dt, theta_b, dv_b, altimeter)?;
         out.reserve(n / output_every + 1);
+        self.run_checked(dt, theta_b, dv_b, altimeter, output_every, out)
+    }
+
+    /// The loop over checked inputs, in the best encoding the CPU has.
+    fn run_checked<S: RowSink>(&mut self, dt: &[f64], theta_b: &[f64], dv_b: &[f64], altimeter: Option<&[f64]>, output_every: usize, out: &mut S) -> Result<()> {
         #[cfg(target_arch = "x86_64")]
         if super::navigator::has_avx() {
             // SAFETY: the CPU reported AVX
@@ -187,13 +192,13 @@ impl Navigator {
     /// [`Navigator::run_loop`] in the VEX encoding (see [`Navigator::step_avx`]; bit-identical).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx")]
-    fn steps_avx(&mut self, dt: &[f64], theta_b: &[f64], dv_b: &[f64], altimeter: Option<&[f64]>, output_every: usize, out: &mut Solution) -> Result<()> {
+    fn steps_avx<S: RowSink>(&mut self, dt: &[f64], theta_b: &[f64], dv_b: &[f64], altimeter: Option<&[f64]>, output_every: usize, out: &mut S) -> Result<()> {
         self.run_loop(dt, theta_b, dv_b, altimeter, output_every, out)
     }
 
     /// The loop of [`Navigator::run`] over checked inputs.
     #[inline(always)]
-    fn run_loop(&mut self, dt: &[f64], theta_b: &[f64], dv_b: &[f64], altimeter: Option<&[f64]>, output_every: usize, out: &mut Solution) -> Result<()> {
+    fn run_loop<S: RowSink>(&mut self, dt: &[f64], theta_b: &[f64], dv_b: &[f64], altimeter: Option<&[f64]>, output_every: usize, out: &mut S) -> Result<()> {
         let m = self.config().subsamples;
         let w = 3 * m;
         // steps left until the global step count is the next multiple of output_every
@@ -206,7 +211,7 @@ impl Navigator {
             to_output -= 1;
             if to_output == 0 {
                 to_output = every;
-                out.push(self).map_err(|e| at_step(i, e))?;
+                out.row(self).map_err(|e| at_step(i, e))?;
             }
         }
         Ok(())
@@ -231,6 +236,95 @@ pub fn integrate(
     out.push(&nav)?;
     nav.run(dt, theta_b, dv_b, altimeter, output_every, &mut out)?;
     Ok(out)
+}
+
+/// Where the batch loop puts its output rows.
+trait RowSink {
+    fn row(&mut self, nav: &Navigator) -> Result<()>;
+}
+
+impl RowSink for Solution {
+    #[inline(always)]
+    fn row(&mut self, nav: &Navigator) -> Result<()> {
+        self.push(nav)
+    }
+}
+
+/// Caller-owned output arrays of [`integrate_into`], row-major as in [`Solution`] (`v_n` 3 and
+/// `q_nb` 4 values per row), each of exactly [`output_rows`] rows. The Python binding passes
+/// freshly allocated NumPy arrays, so the rows are written once, where they are read.
+#[derive(Debug)]
+pub struct SolutionRows<'a> {
+    /// Time since the start, s.
+    pub t: &'a mut [f64],
+    /// Geodetic latitude, rad.
+    pub lat: &'a mut [f64],
+    /// Longitude, rad, in (−π, π].
+    pub lon: &'a mut [f64],
+    /// Height above the ellipsoid, m.
+    pub alt: &'a mut [f64],
+    /// NED velocity, m/s (rows × 3).
+    pub v_n: &'a mut [f64],
+    /// `q_nb`, scalar first, `q0 ≥ 0` (rows × 4).
+    pub q_nb: &'a mut [f64],
+}
+
+/// [`SolutionRows`] with the index of the next row.
+struct RowWriter<'b, 'a> {
+    rows: &'b mut SolutionRows<'a>,
+    next: usize,
+}
+
+impl RowSink for RowWriter<'_, '_> {
+    #[inline(always)]
+    fn row(&mut self, nav: &Navigator) -> Result<()> {
+        let s = nav.state()?;
+        let (k, r) = (self.next, &mut self.rows);
+        r.t[k] = nav.time();
+        r.lat[k] = s.lat;
+        r.lon[k] = s.lon;
+        r.alt[k] = s.alt;
+        r.v_n[3 * k..3 * k + 3].copy_from_slice(&s.v_n);
+        r.q_nb[4 * k..4 * k + 4].copy_from_slice(&s.q_nb.to_array());
+        self.next = k + 1;
+        Ok(())
+    }
+}
+
+/// Rows of the solution of [`integrate`] (and [`integrate_into`]) for `input_rows` rows of
+/// increments in intervals of `subsamples`: the initial state and every `output_every`-th step.
+pub fn output_rows(input_rows: usize, subsamples: usize, output_every: usize) -> usize {
+    1 + input_rows / subsamples.max(1) / output_every.max(1)
+}
+
+/// [`integrate`] without the extra outputs, into caller-owned arrays of [`output_rows`] rows
+/// (bit-identical rows; errors as [`integrate`], plus a shape error for wrong output lengths).
+#[allow(clippy::too_many_arguments)]
+pub fn integrate_into(
+    cfg: Config,
+    init: NavState,
+    dt: &[f64],
+    theta_b: &[f64],
+    dv_b: &[f64],
+    altimeter: Option<&[f64]>,
+    output_every: usize,
+    out: &mut SolutionRows<'_>,
+) -> Result<()> {
+    let mut nav = Navigator::new(cfg, init)?;
+    if output_every == 0 {
+        return Err(Error::OutOfRange { arg: "output_every", message: "must be at least 1".to_string() });
+    }
+    let m = cfg.subsamples;
+    let n = check_batch(m, dt, theta_b, dv_b, altimeter)?;
+    let rows = 1 + n / output_every;
+    for (arg, len, width) in [("t", out.t.len(), 1), ("lat", out.lat.len(), 1), ("lon", out.lon.len(), 1), ("alt", out.alt.len(), 1), ("v_n", out.v_n.len(), 3), ("q_nb", out.q_nb.len(), 4)] {
+        if len != rows * width {
+            return Err(Error::Shape { arg, expected: format!("{rows} rows of {width}"), got: format!("{len} values") });
+        }
+    }
+    let mut w = RowWriter { rows: out, next: 0 };
+    w.row(&nav)?;
+    nav.run_checked(dt, theta_b, dv_b, altimeter, output_every, &mut w)
 }
 
 /// How sampled rates become increments ([`increments_from_rates`]).
@@ -293,4 +387,41 @@ pub fn increments_from_rates(method: RateMethod, dt: &[f64], w_ib_b: &[f64], f_i
         }
     }
     Ok((th, dv))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::attitude::Quat;
+    use crate::strapdown::VerticalChannel;
+
+    /// The in-place form writes the rows of `integrate` bit for bit, and refuses wrong lengths.
+    #[test]
+    fn integrate_into_writes_the_rows_of_integrate() {
+        let n = 1003;
+        let (mut th, mut dv) = (Vec::new(), Vec::new());
+        for k in 0..n {
+            let t = k as f64 * 0.01;
+            th.extend_from_slice(&[3e-7 + 1e-5 * t.sin(), 2e-5 * (0.7 * t).cos(), -5e-7]);
+            dv.extend_from_slice(&[0.001 * t.cos(), 0.002, -0.098]);
+        }
+        let init = NavState { lat: 0.7, lon: 3.1, alt: 50.0, v_n: [100.0, 20.0, 0.0], q_nb: Quat::IDENTITY };
+        let cfg = Config { vertical: VerticalChannel::Altimeter { tau: 100.0 }, ..Config::default() };
+        let altim = vec![50.0; n];
+        for every in [1, 7, 100] {
+            let s = integrate(cfg, init, &[0.01], &th, &dv, Some(&altim), every, false).unwrap();
+            let rows = output_rows(3 * n / 3, 1, every);
+            assert_eq!(rows, s.len());
+            let (mut t, mut lat, mut lon, mut alt, mut v, mut q) = (vec![0.0; rows], vec![0.0; rows], vec![0.0; rows], vec![0.0; rows], vec![0.0; 3 * rows], vec![0.0; 4 * rows]);
+            let out = SolutionRows { t: &mut t, lat: &mut lat, lon: &mut lon, alt: &mut alt, v_n: &mut v, q_nb: &mut q };
+            integrate_into(cfg, init, &[0.01], &th, &dv, Some(&altim), every, &mut { out }).unwrap();
+            let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            for (a, b) in [(&t, &s.t), (&lat, &s.lat), (&lon, &s.lon), (&alt, &s.alt), (&v, &s.v_n), (&q, &s.q_nb)] {
+                assert_eq!(bits(a), bits(b), "output_every = {every}");
+            }
+        }
+        let (mut t, mut lat, mut lon, mut alt, mut v, mut q) = (vec![0.0; 3], vec![0.0; 3], vec![0.0; 3], vec![0.0; 3], vec![0.0; 9], vec![0.0; 12]);
+        let out = SolutionRows { t: &mut t, lat: &mut lat, lon: &mut lon, alt: &mut alt, v_n: &mut v, q_nb: &mut q };
+        assert!(matches!(integrate_into(cfg, init, &[0.01], &th, &dv, Some(&altim), 1, &mut { out }), Err(Error::Shape { arg: "t", .. })));
+    }
 }
