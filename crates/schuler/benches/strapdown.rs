@@ -4,7 +4,8 @@
 //! `cargo bench -p schuler --bench strapdown`.
 //!
 //! Instruction counts (the machine is shared, wall time is noisy): with
-//! `SCHULER_STRAPDOWN_ONCE` set to `batch`, `batch_every1`, `step` or `none`, the binary builds
+//! `SCHULER_STRAPDOWN_ONCE` set to `batch`, `batch_every1`, `into_every1` (the Python binding's
+//! path: rows into caller-owned arrays plus the Euler pass), `step` or `none`, the binary builds
 //! the same inputs, runs that form once over `N` samples and exits, so
 //! `(Ir(form) − Ir(none)) / N` under `valgrind --tool=callgrind` is the cost per step
 //! (recipe in `docs/strapdown.md`, Problem 3.14).
@@ -13,7 +14,7 @@ use criterion::{Criterion, Throughput};
 use schuler::attitude::Quat;
 use schuler::earth::normal_gravity::NormalGravity;
 use schuler::earth::Ellipsoid;
-use schuler::strapdown::{integrate, Coning, Config, NavState, Navigator, VerticalChannel};
+use schuler::strapdown::{euler_rows, integrate, integrate_into, output_rows, Coning, Config, NavState, Navigator, SolutionRows, VerticalChannel};
 use std::hint::black_box;
 
 const N: usize = 200_000;
@@ -56,6 +57,17 @@ impl Data {
         integrate(self.cfg, self.init, &[DT], &self.th, &self.dv, Some(&self.altim), output_every, false).unwrap().len()
     }
 
+    /// What the Python binding runs: rows written into caller-owned arrays, then the Euler pass.
+    fn into_arrays(&self, output_every: usize) -> f64 {
+        let rows = output_rows(N, 1, output_every);
+        let (mut t, mut lat, mut lon, mut alt, mut v, mut q) = (vec![0.0; rows], vec![0.0; rows], vec![0.0; rows], vec![0.0; rows], vec![0.0; 3 * rows], vec![0.0; 4 * rows]);
+        let mut out = SolutionRows { t: &mut t, lat: &mut lat, lon: &mut lon, alt: &mut alt, v_n: &mut v, q_nb: &mut q };
+        integrate_into(self.cfg, self.init, &[DT], &self.th, &self.dv, Some(&self.altim), output_every, &mut out).unwrap();
+        let (mut r, mut p, mut y) = (vec![0.0; rows], vec![0.0; rows], vec![0.0; rows]);
+        euler_rows(&q, &mut r, &mut p, &mut y);
+        r[rows - 1] + lat[rows - 1]
+    }
+
     fn streaming(&self) -> f64 {
         let mut nav = Navigator::new(self.cfg, self.init).unwrap();
         for k in 0..N {
@@ -71,9 +83,10 @@ fn main() {
         match mode.as_str() {
             "batch" => drop(black_box(data.batch(100))),
             "batch_every1" => drop(black_box(data.batch(1))),
+            "into_every1" => drop(black_box(data.into_arrays(1))),
             "step" => drop(black_box(data.streaming())),
             "none" => {}
-            _ => panic!("unknown mode {mode}; expected batch, batch_every1, step or none"),
+            _ => panic!("unknown mode {mode}; expected batch, batch_every1, into_every1, step or none"),
         }
         return;
     }
@@ -82,6 +95,7 @@ fn main() {
     g.throughput(Throughput::Elements(N as u64));
     g.bench_function("ned_two_sample_batch_every100", |b| b.iter(|| data.batch(100)));
     g.bench_function("ned_two_sample_batch_every1", |b| b.iter(|| data.batch(1)));
+    g.bench_function("ned_two_sample_into_arrays_every1_with_euler", |b| b.iter(|| data.into_arrays(1)));
     g.bench_function("ned_two_sample_streaming_step", |b| b.iter(|| data.streaming()));
     g.finish();
     c.final_summary();

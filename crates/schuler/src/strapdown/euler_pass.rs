@@ -5,8 +5,8 @@
 //! table atan(½), atan(1), atan(3/2), atan(∞) and an odd minimax polynomial of degree 23,
 //! error < 1 ulp), the norm `√(x² + y²)` (the arguments are DCM entries, |·| ≤ 1, so the
 //! squares neither overflow nor, but for a pitch within 1e-154 of ±90°, underflow; there the
-//! angle is ±π/2 either way). The navigator's `q_nb` is unit to rounding, so it is not
-//! renormalized. Agreement with the general conversion: ≤ 2 ulp of π per angle (tests below).
+//! angle is ±π/2 either way); `sin ψ`, `cos ψ` of the yaw are `c10/r`, `c00/r` of the same
+//! norm. The navigator's `q_nb` is unit to rounding, so it is not renormalized. Agreement with the general conversion: ≤ 2 ulp of π per angle (tests below).
 
 use crate::attitude::sincos::sin_cos;
 use crate::attitude::{dcm_from_quat, Quat};
@@ -115,9 +115,18 @@ fn rows_avx(q_nb: &[f64], roll: &mut [f64], pitch: &mut [f64], yaw: &mut [f64]) 
 fn rows(q_nb: &[f64], roll: &mut [f64], pitch: &mut [f64], yaw: &mut [f64]) {
     for (i, q) in q_nb.chunks_exact(4).enumerate() {
         let c = dcm_from_quat(Quat::new(q[0], q[1], q[2], q[3]));
-        let y = atan2(c[(1, 0)], c[(0, 0)]);
-        let p = atan2(-c[(2, 0)], (c[(0, 0)] * c[(0, 0)] + c[(1, 0)] * c[(1, 0)]).sqrt());
-        let (sy, cy) = sin_cos(y);
+        let (c00, c10) = (c[(0, 0)], c[(1, 0)]);
+        let y = atan2(c10, c00);
+        let r = (c00 * c00 + c10 * c10).sqrt();
+        let p = atan2(-c[(2, 0)], r);
+        // sin and cos of the yaw are those of the direction (c00, c10) itself: c10/r, c00/r
+        // (the same to rounding, without evaluating them); at gimbal lock (r = 0) from the angle
+        let (sy, cy) = if r > 1e-150 {
+            let k = 1.0 / r;
+            (c10 * k, c00 * k)
+        } else {
+            sin_cos(y)
+        };
         let m22 = cy * c[(1, 1)] - sy * c[(0, 1)];
         let m23 = cy * c[(1, 2)] - sy * c[(0, 2)];
         roll[i] = atan2(-m23, m22);

@@ -509,12 +509,19 @@ impl Navigator {
     }
 
     /// Current state in the common form (geodetic position, NED velocity, `q_nb`).
+    #[inline]
     pub fn state(&self) -> Result<NavState> {
         if self.cfg.frame == MechFrame::Ned {
             // the state itself (c_nf = I); the batch output of every sample reads it per step
             let (p, v) = (self.pos, self.v);
             return Ok(NavState { lat: p.x, lon: p.y, alt: p.z, v_n: [v.x, v.y, v.z], q_nb: self.q.canonical() });
         }
+        self.state_from_frame()
+    }
+
+    /// [`Navigator::state`] of the wander and ECEF mechanizations.
+    #[inline(never)]
+    fn state_from_frame(&self) -> Result<NavState> {
         let (lat, lon, alt, c_nf) = self.geo_and_c_nf()?;
         let q_nf = match self.cfg.frame {
             MechFrame::Ned => Quat::IDENTITY,
