@@ -1,8 +1,9 @@
 """Throughput of schuler.strapdown.integrate (NED, two-sample coning and sculling, batch API).
 
 Prints a table: samples per second for output_every = 1 and 100, and for the streaming
-Navigator.run in chunks. Run: ``python benchmarks/bench_strapdown.py [n]``. (The side-by-side
-pyins comparison of issue 3 is not part of this script yet.)
+Navigator.run in chunks. Run: ``python benchmarks/bench_strapdown.py [n]``. The side-by-side
+pyins comparison of issue 3 is ``benchmarks/bench_vs_pyins.py``; instruction counts per step
+(noise-free) in ``docs/strapdown.md``.
 """
 
 from __future__ import annotations
