@@ -56,12 +56,13 @@ impl NedAnchor {
     /// Errors: `lat` outside [−π/2, π/2] (or NaN).
     #[inline(always)]
     pub fn point(&mut self, ell: &Ellipsoid, lat: f64) -> Result<NedPoint> {
+        // NaN-safe: no anchor yet (φ0 NaN) and a NaN latitude both take the exact path. At the
+        // new anchor δ = 0 and the series below return its exact values unchanged (±0 terms).
+        if !((lat - self.p0.lat).abs() <= NED_ANCHOR_RADIUS && lat.abs() <= std::f64::consts::FRAC_PI_2) {
+            self.reanchor(ell, lat)?;
+        }
         let p0 = &self.p0;
         let d = lat - p0.lat;
-        // NaN-safe: no anchor yet (φ0 NaN) and a NaN latitude both take the exact path
-        if !(d.abs() <= NED_ANCHOR_RADIUS && lat.abs() <= std::f64::consts::FRAC_PI_2) {
-            return self.reanchor(ell, lat);
-        }
         let (s0, c0) = (p0.sin_lat, p0.cos_lat);
         let d2 = d * d;
         let sin_d = d - d * d2 * (1.0 / 6.0);
@@ -77,11 +78,11 @@ impl NedAnchor {
 
     #[cold]
     #[inline(never)]
-    fn reanchor(&mut self, ell: &Ellipsoid, lat: f64) -> Result<NedPoint> {
+    fn reanchor(&mut self, ell: &Ellipsoid, lat: f64) -> Result<()> {
         let p = ell.ned_point(lat)?;
         let e2 = ell.e2();
         *self = NedAnchor { p0: p, k_eps: -e2 / (1.0 - e2 * p.sin_lat * p.sin_lat), omega: ell.omega };
-        Ok(p)
+        Ok(())
     }
 }
 

@@ -184,9 +184,9 @@ pub fn interval_increments(
 ) -> Result<(Vector3<f64>, Vector3<f64>)> {
     let m = theta.len();
     if m == 1 && alg != Coning::Exact {
-        let (phi, dv_sf, next) = increments_one(alg, dt, &theta[0], &dv[0], hist);
-        *hist = next;
-        return Ok((phi, dv_sf));
+        let r = increments_one(alg, &theta[0], &dv[0], hist);
+        hist.record_one(&theta[0], &dv[0], dt);
+        return Ok(r);
     }
     let mut th = Vector3::zeros();
     let mut v = Vector3::zeros();
@@ -241,17 +241,31 @@ fn add_previous(phi: &mut Vector3<f64>, dv_sf: &mut Vector3<f64>, th: &Vector3<f
 
 /// [`interval_increments`] for one sub-sample and a closed-form algorithm (every algorithm
 /// but [`Coning::Exact`]): the same arithmetic without the sub-sample loop, for the per-step
-/// hot path. `th`, `v` the interval's increments (rad, m/s). Returns `(φ, Δv_sf, the history
-/// for the next interval)`.
+/// hot path. `th`, `v` the interval's increments (rad, m/s); the caller records them in the
+/// history ([`ConingHistory::record_one`]) once the step has succeeded.
 #[inline(always)]
-pub(crate) fn increments_one(alg: Coning, dt: f64, th: &Vector3<f64>, v: &Vector3<f64>, hist: &ConingHistory) -> (Vector3<f64>, Vector3<f64>, ConingHistory) {
+pub(crate) fn increments_one(alg: Coning, th: &Vector3<f64>, v: &Vector3<f64>, hist: &ConingHistory) -> (Vector3<f64>, Vector3<f64>) {
     let mut phi = *th;
     let mut dv_sf = v + 0.5 * th.cross(v);
     if alg != Coning::None {
         dv_sf += th.cross(&th.cross(v)) * (1.0 / 6.0);
         add_previous(&mut phi, &mut dv_sf, th, v, hist);
     }
-    (phi, dv_sf, ConingHistory { valid: true, theta: *th, dv: *v, theta_last: *th, dv_last: *v, h_last: dt })
+    (phi, dv_sf)
+}
+
+impl ConingHistory {
+    /// The history after an interval of one sub-sample `th`, `v` (rad, m/s) of length `dt`
+    /// (s), field by field (no temporary of the whole struct in the step).
+    #[inline(always)]
+    pub(crate) fn record_one(&mut self, th: &Vector3<f64>, v: &Vector3<f64>, dt: f64) {
+        self.valid = true;
+        self.theta = *th;
+        self.dv = *v;
+        self.theta_last = *th;
+        self.dv_last = *v;
+        self.h_last = dt;
+    }
 }
 
 /// Nodes (in units of the sub-interval h, interval start at 0) and cumulative increments of the

@@ -309,7 +309,7 @@ impl Navigator {
         let m = self.cfg.subsamples;
         let row = |x: &[f64], i: usize| Vector3::new(x[3 * i], x[3 * i + 1], x[3 * i + 2]);
         if m == 1 {
-            return self.advance(dt, &[row(theta_b, 0)], &[row(dv_b, 0)], alt_ref);
+            return self.advance_one(dt, row(theta_b, 0), row(dv_b, 0), alt_ref);
         }
         let mut th = [Vector3::zeros(); MAX_SUBSAMPLES];
         let mut dv = [Vector3::zeros(); MAX_SUBSAMPLES];
@@ -323,29 +323,53 @@ impl Navigator {
     /// The step after the input checks: `th`, `dv` the sub-sample increments.
     #[inline(always)]
     fn advance(&mut self, dt: f64, th: &[Vector3<f64>], dv: &[Vector3<f64>], alt_ref: Option<f64>) -> Result<()> {
-        // the new coning history goes into the state only after the step has succeeded
-        let (phi, dv_sf_b, hist) = if th.len() == 1 && self.cfg.coning != Coning::Exact {
-            increments_one(self.cfg.coning, dt, &th[0], &dv[0], &self.hist)
-        } else {
-            let mut hist = self.hist;
-            let (phi, dv_sf_b) = interval_increments(self.cfg.coning, dt, th, dv, &mut hist)?;
-            (phi, dv_sf_b, hist)
-        };
         let alt_ref = match self.cfg.vertical {
             VerticalChannel::Free => None,
             VerticalChannel::Altimeter { .. } => alt_ref,
         };
-        let dv_frame = match self.cfg.frame {
-            MechFrame::Ned => self.step_ned(dt, &phi, &dv_sf_b, alt_ref)?,
-            MechFrame::Wander => self.step_wander(dt, &phi, &dv_sf_b, alt_ref)?,
-            MechFrame::Ecef => self.step_ecef(dt, &phi, &dv_sf_b, alt_ref)?,
-        };
+        let mut hist = self.hist;
+        let (phi, dv_sf_b) = interval_increments(self.cfg.coning, dt, th, dv, &mut hist)?;
+        let dv_frame = self.step_frame(dt, &phi, &dv_sf_b, alt_ref)?;
+        // the new coning history goes into the state only after the step has succeeded
         self.hist = hist;
+        self.finish(dt, dv_frame);
+        Ok(())
+    }
+
+    /// [`Navigator::advance`] for one sub-sample, the increments by value (in registers).
+    #[inline(always)]
+    fn advance_one(&mut self, dt: f64, th: Vector3<f64>, dv: Vector3<f64>, alt_ref: Option<f64>) -> Result<()> {
+        if self.cfg.coning == Coning::Exact {
+            return self.advance(dt, &[th], &[dv], alt_ref);
+        }
+        let alt_ref = match self.cfg.vertical {
+            VerticalChannel::Free => None,
+            VerticalChannel::Altimeter { .. } => alt_ref,
+        };
+        let (phi, dv_sf_b) = increments_one(self.cfg.coning, &th, &dv, &self.hist);
+        let dv_frame = self.step_frame(dt, &phi, &dv_sf_b, alt_ref)?;
+        self.hist.record_one(&th, &dv, dt);
+        self.finish(dt, dv_frame);
+        Ok(())
+    }
+
+    /// The bookkeeping after a successful step.
+    #[inline(always)]
+    fn finish(&mut self, dt: f64, dv_frame: Vector3<f64>) {
         self.dv_prev = dv_frame;
         self.t += dt;
         self.steps += 1;
         self.last_dt = dt;
-        Ok(())
+    }
+
+    /// The mechanization step of the configured frame; returns the frame velocity change.
+    #[inline(always)]
+    fn step_frame(&mut self, dt: f64, phi: &Vector3<f64>, dv_sf_b: &Vector3<f64>, alt_ref: Option<f64>) -> Result<Vector3<f64>> {
+        match self.cfg.frame {
+            MechFrame::Ned => self.step_ned(dt, phi, dv_sf_b, alt_ref),
+            MechFrame::Wander => self.step_wander(dt, phi, dv_sf_b, alt_ref),
+            MechFrame::Ecef => self.step_ecef(dt, phi, dv_sf_b, alt_ref),
+        }
     }
 
     /// The altimeter loop on height `h` (m, up) and down velocity `v_d` (m/s) at the end of a
