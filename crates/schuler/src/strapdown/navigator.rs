@@ -329,10 +329,10 @@ impl Navigator {
         };
         let mut hist = self.hist;
         let (phi, dv_sf_b) = interval_increments(self.cfg.coning, dt, th, dv, &mut hist)?;
-        let dv_frame = self.step_frame(dt, &phi, &dv_sf_b, alt_ref)?;
+        self.step_frame(dt, &phi, &dv_sf_b, alt_ref)?;
         // the new coning history goes into the state only after the step has succeeded
         self.hist = hist;
-        self.finish(dt, dv_frame);
+        self.finish(dt);
         Ok(())
     }
 
@@ -347,24 +347,24 @@ impl Navigator {
             VerticalChannel::Altimeter { .. } => alt_ref,
         };
         let (phi, dv_sf_b) = increments_one(self.cfg.coning, &th, &dv, &self.hist);
-        let dv_frame = self.step_frame(dt, &phi, &dv_sf_b, alt_ref)?;
+        self.step_frame(dt, &phi, &dv_sf_b, alt_ref)?;
         self.hist.record_one(&th, &dv, dt);
-        self.finish(dt, dv_frame);
+        self.finish(dt);
         Ok(())
     }
 
     /// The bookkeeping after a successful step.
     #[inline(always)]
-    fn finish(&mut self, dt: f64, dv_frame: Vector3<f64>) {
-        self.dv_prev = dv_frame;
+    fn finish(&mut self, dt: f64) {
         self.t += dt;
         self.steps += 1;
         self.last_dt = dt;
     }
 
-    /// The mechanization step of the configured frame; returns the frame velocity change.
+    /// The mechanization step of the configured frame (each also records its velocity change
+    /// in `dv_prev`).
     #[inline(always)]
-    fn step_frame(&mut self, dt: f64, phi: &Vector3<f64>, dv_sf_b: &Vector3<f64>, alt_ref: Option<f64>) -> Result<Vector3<f64>> {
+    fn step_frame(&mut self, dt: f64, phi: &Vector3<f64>, dv_sf_b: &Vector3<f64>, alt_ref: Option<f64>) -> Result<()> {
         match self.cfg.frame {
             MechFrame::Ned => self.step_ned(dt, phi, dv_sf_b, alt_ref),
             MechFrame::Wander => self.step_wander(dt, phi, dv_sf_b, alt_ref),
@@ -415,7 +415,7 @@ impl Navigator {
     /// use): the state is read once, every intermediate stays in registers, and the state is
     /// written only when no check has failed. Exact zeros (`w_ie_n[1]`) are not multiplied.
     #[inline(always)]
-    fn step_ned(&mut self, dt: f64, phi: &Vector3<f64>, dv_sf_b: &Vector3<f64>, alt_ref: Option<f64>) -> Result<Vector3<f64>> {
+    fn step_ned(&mut self, dt: f64, phi: &Vector3<f64>, dv_sf_b: &Vector3<f64>, alt_ref: Option<f64>) -> Result<()> {
         let (lat, lon, h) = (self.pos.x, self.pos.y, self.pos.z);
         let (v0x, v0y, v0z) = (self.v.x, self.v.y, self.v.z);
         // mid-interval point extrapolated from the previous step (second order)
@@ -470,10 +470,11 @@ impl Navigator {
         self.q = q1;
         self.dpos_prev = dpos;
         self.w_en_prev = [v3(w_en), wa];
-        Ok(Vector3::new(v1x - v0x, v1y - v0y, v1z - v0z))
+        self.dv_prev = Vector3::new(v1x - v0x, v1y - v0y, v1z - v0z);
+        Ok(())
     }
 
-    fn step_wander(&mut self, dt: f64, phi: &Vector3<f64>, dv_sf_b: &Vector3<f64>, alt_ref: Option<f64>) -> Result<Vector3<f64>> {
+    fn step_wander(&mut self, dt: f64, phi: &Vector3<f64>, dv_sf_b: &Vector3<f64>, alt_ref: Option<f64>) -> Result<()> {
         let h = self.pos.z;
         let v0 = self.v;
         let v_mid = v0 + 0.5 * self.dv_prev;
@@ -504,10 +505,11 @@ impl Navigator {
         self.v = v1;
         self.q = q1;
         self.rho_prev = rho_bar;
-        Ok(v1 - v0)
+        self.dv_prev = v1 - v0;
+        Ok(())
     }
 
-    fn step_ecef(&mut self, dt: f64, phi: &Vector3<f64>, dv_sf_b: &Vector3<f64>, alt_ref: Option<f64>) -> Result<Vector3<f64>> {
+    fn step_ecef(&mut self, dt: f64, phi: &Vector3<f64>, dv_sf_b: &Vector3<f64>, alt_ref: Option<f64>) -> Result<()> {
         let r0 = self.pos;
         let v0 = self.v;
         let v_mid = v0 + 0.5 * self.dv_prev;
@@ -529,7 +531,8 @@ impl Navigator {
         self.pos = r1;
         self.v = v1;
         self.q = q1;
-        Ok(v1 - v0)
+        self.dv_prev = v1 - v0;
+        Ok(())
     }
 
     /// Current state in the common form (geodetic position, NED velocity, `q_nb`).
