@@ -11,11 +11,27 @@
 use crate::attitude::sincos::sin_cos;
 use crate::attitude::{dcm_from_quat, Quat};
 
-/// `atan(ay/ax)` for `ay, ax > 0` finite, `ay/ax < 2⁶¹` (fdlibm `s_atan.c` method, the reduced
-/// argument formed from `ay` and `ax` directly: one division instead of the ratio and then the
-/// reduction; the threshold products are exact).
+/// Arguments of [`atan2_lane`] it does not take: zeros, infinities, NaN, and magnitudes
+/// outside [1e-300, 1e300] (there the threshold products below could over- or underflow).
 #[inline(always)]
-fn atan_ratio(ay: f64, ax: f64) -> f64 {
+fn special(y: f64, x: f64) -> bool {
+    let ok = |v: f64| {
+        let a = v.abs();
+        (1e-300..=1e300).contains(&a)
+    };
+    !(ok(x) && ok(y))
+}
+
+/// `atan2(y, x)` (fdlibm `s_atan.c` / `e_atan2.c` method) for arguments that are not
+/// [`special`], with selects instead of branches, so a loop of it vectorizes. The fdlibm
+/// reduction `atan t = atan(c) + atan((t − c)/(1 + c t))` for `c` = 0, ½, 1, 3/2, ∞ (chosen by
+/// `t = |y/x|` against 7/16, 11/16, 19/16, 39/16) is formed from |y| and |x| directly, as
+/// `(p|y| − q|x|)/(p|x| + q|y|)` with `(p, q)` = (1, 0), (2, 1), (1, 1), (1, 1.5), (0, 1): one
+/// division, the same operations as fdlibm's `(2t − 1)/(2 + t)`, … on the exact ratio. Then
+/// the odd minimax polynomial of degree 23 on |t| ≤ 7/16, `atan(c)` added as high + low parts,
+/// and the quadrant from the signs.
+#[inline(always)]
+fn atan2_lane(y: f64, x: f64) -> f64 {
     // atan(½), atan(1), atan(3/2), atan(∞) as high + low parts, and the minimax coefficients
     // (fdlibm's bit patterns)
     const HI: [f64; 4] = [f64::from_bits(0x3FDD_AC67_0561_BB4F), f64::from_bits(0x3FE9_21FB_5444_2D18), f64::from_bits(0x3FEF_730B_D281_F69B), f64::from_bits(0x3FF9_21FB_5444_2D18)];
@@ -33,59 +49,33 @@ fn atan_ratio(ay: f64, ax: f64) -> f64 {
         f64::from_bits(0xBFA2_B444_2C6A_6C2F), // -3.65315727442169155270e-02
         f64::from_bits(0x3F90_AD3A_E322_DA11), // 1.62858201153657823623e-02
     ];
-    let (id, x) = if ay < 0.4375 * ax {
-        let t = ay / ax;
-        if t < 7.450_580_596_923_828e-9 {
-            return t; // < 2⁻²⁷: atan t = t to rounding
-        }
-        (usize::MAX, t)
-    } else if ay < 0.6875 * ax {
-        (0, (2.0 * ay - ax) / (2.0 * ax + ay)) // (2t − 1)/(2 + t)
-    } else if ay < 1.1875 * ax {
-        (1, (ay - ax) / (ay + ax)) // (t − 1)/(t + 1)
-    } else if ay < 2.4375 * ax {
-        (2, (ay - 1.5 * ax) / (ax + 1.5 * ay)) // (t − 1.5)/(1 + 1.5 t)
-    } else {
-        (3, -ax / ay) // −1/t
-    };
-    let z = x * x;
+    const PI_LO: f64 = f64::from_bits(0x3CA1_A626_3314_5C07); // π − PI
+    let (ay, ax) = (y.abs(), x.abs());
+    let sel = |c: bool, a: f64, b: f64| if c { a } else { b };
+    let (c0, c1, c2, c3) = (ay < 0.4375 * ax, ay < 0.6875 * ax, ay < 1.1875 * ax, ay < 2.4375 * ax);
+    let p = sel(c0, 1.0, sel(c1, 2.0, sel(c2, 1.0, sel(c3, 1.0, 0.0))));
+    let q = sel(c0, 0.0, sel(c1, 1.0, sel(c2, 1.0, sel(c3, 1.5, 1.0))));
+    let hi = sel(c0, 0.0, sel(c1, HI[0], sel(c2, HI[1], sel(c3, HI[2], HI[3]))));
+    let lo = sel(c0, 0.0, sel(c1, LO[0], sel(c2, LO[1], sel(c3, LO[2], LO[3]))));
+    let t = (p * ay - q * ax) / (p * ax + q * ay);
+    let z = t * t;
     let w = z * z;
-    // odd and even halves of the polynomial in w = x⁴
+    // odd and even halves of the polynomial in w = t⁴
     let s1 = z * (AT[0] + w * (AT[2] + w * (AT[4] + w * (AT[6] + w * (AT[8] + w * AT[10])))));
     let s2 = w * (AT[1] + w * (AT[3] + w * (AT[5] + w * (AT[7] + w * AT[9]))));
-    if id == usize::MAX {
-        x - x * (s1 + s2)
-    } else {
-        HI[id] - ((x * (s1 + s2) - LO[id]) - x)
-    }
+    // for c = 0 (hi = lo = 0) this is t − t(s1 + s2), exactly fdlibm's small-argument form
+    let a = hi - ((t * (s1 + s2) - lo) - t);
+    sel(x < 0.0, std::f64::consts::PI - (a - PI_LO), a).copysign(y)
 }
 
-/// `atan2(y, x)` within 1 ulp (fdlibm `e_atan2.c` method); zeros, infinities and NaN go to
-/// the standard library.
+/// `atan2(y, x)` within 1 ulp: [`atan2_lane`], or the standard library for [`special`]
+/// arguments.
 #[inline(always)]
 pub(crate) fn atan2(y: f64, x: f64) -> f64 {
-    const PI: f64 = std::f64::consts::PI;
-    const PI_LO: f64 = f64::from_bits(0x3CA1_A626_3314_5C07); // π − PI
-    const PI_O_2: f64 = std::f64::consts::FRAC_PI_2;
-    if !(x.is_finite() && y.is_finite()) || x == 0.0 || y == 0.0 {
-        return y.atan2(x);
-    }
-    let exp = |v: f64| ((v.to_bits() >> 52) & 0x7ff) as i32;
-    let k = exp(y) - exp(x);
-    let z = if k > 60 {
-        PI_O_2 + 0.5 * PI_LO // |y/x| > 2⁶⁰
-    } else if x < 0.0 && k < -60 {
-        0.0 // |y|/x < −2⁻⁶⁰: the result is ±π
+    if special(y, x) {
+        y.atan2(x)
     } else {
-        atan_ratio(y.abs(), x.abs())
-    };
-    match (x < 0.0, y < 0.0) {
-        (false, false) => z,
-        (false, true) => -z,
-        (true, false) if k > 60 => z,
-        (true, true) if k > 60 => -z,
-        (true, false) => PI - (z - PI_LO),
-        (true, true) => (z - PI_LO) - PI,
+        atan2_lane(y, x)
     }
 }
 
@@ -111,27 +101,59 @@ fn rows_avx(q_nb: &[f64], roll: &mut [f64], pitch: &mut [f64], yaw: &mut [f64]) 
     rows(q_nb, roll, pitch, yaw)
 }
 
+/// Euler angles of one `q_nb`, any attitude (gimbal lock, exact zeros).
+#[inline(always)]
+fn row(q: &[f64]) -> (f64, f64, f64) {
+    let c = dcm_from_quat(Quat::new(q[0], q[1], q[2], q[3]));
+    let (c00, c10) = (c[(0, 0)], c[(1, 0)]);
+    let y = atan2(c10, c00);
+    let r = (c00 * c00 + c10 * c10).sqrt();
+    let p = atan2(-c[(2, 0)], r);
+    // sin and cos of the yaw are those of the direction (c00, c10) itself: c10/r, c00/r
+    // (the same to rounding, without evaluating them); at gimbal lock (r = 0) from the angle
+    let (sy, cy) = if r > 1e-150 {
+        let k = 1.0 / r;
+        (c10 * k, c00 * k)
+    } else {
+        sin_cos(y)
+    };
+    let m22 = cy * c[(1, 1)] - sy * c[(0, 1)];
+    let m23 = cy * c[(1, 2)] - sy * c[(0, 2)];
+    (atan2(-m23, m22), p, y)
+}
+
+/// The pass: every row by the branch-free formulas (a loop the compiler vectorizes), flagging
+/// whether any row needs [`row`]'s special cases; those rows are then redone.
 #[inline(always)]
 fn rows(q_nb: &[f64], roll: &mut [f64], pitch: &mut [f64], yaw: &mut [f64]) {
-    for (i, q) in q_nb.chunks_exact(4).enumerate() {
+    let n = roll.len().min(pitch.len()).min(yaw.len()).min(q_nb.len() / 4);
+    let mut bad = 0u64;
+    for i in 0..n {
+        let q = &q_nb[4 * i..4 * i + 4];
         let c = dcm_from_quat(Quat::new(q[0], q[1], q[2], q[3]));
         let (c00, c10) = (c[(0, 0)], c[(1, 0)]);
-        let y = atan2(c10, c00);
         let r = (c00 * c00 + c10 * c10).sqrt();
-        let p = atan2(-c[(2, 0)], r);
-        // sin and cos of the yaw are those of the direction (c00, c10) itself: c10/r, c00/r
-        // (the same to rounding, without evaluating them); at gimbal lock (r = 0) from the angle
-        let (sy, cy) = if r > 1e-150 {
-            let k = 1.0 / r;
-            (c10 * k, c00 * k)
-        } else {
-            sin_cos(y)
-        };
+        let k = 1.0 / r;
+        let (sy, cy) = (c10 * k, c00 * k);
         let m22 = cy * c[(1, 1)] - sy * c[(0, 1)];
         let m23 = cy * c[(1, 2)] - sy * c[(0, 2)];
-        roll[i] = atan2(-m23, m22);
-        pitch[i] = p;
-        yaw[i] = y;
+        bad |= (special(c10, c00) | special(-c[(2, 0)], r) | special(-m23, m22) | !(r > 1e-150)) as u64;
+        yaw[i] = atan2_lane(c10, c00);
+        pitch[i] = atan2_lane(-c[(2, 0)], r);
+        roll[i] = atan2_lane(-m23, m22);
+    }
+    if bad != 0 {
+        for i in 0..n {
+            let q = &q_nb[4 * i..4 * i + 4];
+            let c = dcm_from_quat(Quat::new(q[0], q[1], q[2], q[3]));
+            let (c00, c10) = (c[(0, 0)], c[(1, 0)]);
+            let r = (c00 * c00 + c10 * c10).sqrt();
+            let k = 1.0 / r;
+            let (m22, m23) = (c00 * k * c[(1, 1)] - c10 * k * c[(0, 1)], c00 * k * c[(1, 2)] - c10 * k * c[(0, 2)]);
+            if special(c10, c00) || special(-c[(2, 0)], r) || special(-m23, m22) || !(r > 1e-150) {
+                (roll[i], pitch[i], yaw[i]) = row(q);
+            }
+        }
     }
 }
 
