@@ -137,7 +137,7 @@ fn rows(q_nb: &[f64], roll: &mut [f64], pitch: &mut [f64], yaw: &mut [f64]) {
         let (sy, cy) = (c10 * k, c00 * k);
         let m22 = cy * c[(1, 1)] - sy * c[(0, 1)];
         let m23 = cy * c[(1, 2)] - sy * c[(0, 2)];
-        bad |= (special(c10, c00) | special(-c[(2, 0)], r) | special(-m23, m22) | !(r > 1e-150)) as u64;
+        bad |= (special(c10, c00) | special(-c[(2, 0)], r) | special(-m23, m22) | r.is_nan() | (r <= 1e-150)) as u64;
         yaw[i] = atan2_lane(c10, c00);
         pitch[i] = atan2_lane(-c[(2, 0)], r);
         roll[i] = atan2_lane(-m23, m22);
@@ -150,7 +150,7 @@ fn rows(q_nb: &[f64], roll: &mut [f64], pitch: &mut [f64], yaw: &mut [f64]) {
             let r = (c00 * c00 + c10 * c10).sqrt();
             let k = 1.0 / r;
             let (m22, m23) = (c00 * k * c[(1, 1)] - c10 * k * c[(0, 1)], c00 * k * c[(1, 2)] - c10 * k * c[(0, 2)]);
-            if special(c10, c00) || special(-c[(2, 0)], r) || special(-m23, m22) || !(r > 1e-150) {
+            if special(c10, c00) || special(-c[(2, 0)], r) || special(-m23, m22) || r.is_nan() || r <= 1e-150 {
                 (roll[i], pitch[i], yaw[i]) = row(q);
             }
         }
