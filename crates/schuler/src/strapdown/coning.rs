@@ -183,6 +183,11 @@ pub fn interval_increments(
     hist: &mut ConingHistory,
 ) -> Result<(Vector3<f64>, Vector3<f64>)> {
     let m = theta.len();
+    if m == 1 && alg != Coning::Exact {
+        let r = increments_one(alg, &theta[0], &dv[0], hist);
+        hist.record_one(&theta[0], &dv[0], dt);
+        return Ok(r);
+    }
     let mut th = Vector3::zeros();
     let mut v = Vector3::zeros();
     for i in 0..m {
@@ -193,7 +198,7 @@ pub fn interval_increments(
     let mut dv_sf = v + 0.5 * th.cross(&v);
     if alg != Coning::None {
         // second-order rotation term (1/6) Δθ × (Δθ × Δv) of ∫ exp([α×]) f dt (module notes)
-        dv_sf += th.cross(&th.cross(&v)) / 6.0;
+        dv_sf += th.cross(&th.cross(&v)) * (1.0 / 6.0);
     }
     match alg {
         Coning::None => {}
@@ -224,10 +229,42 @@ pub fn interval_increments(
     Ok((phi, dv_sf))
 }
 
+// The constant factors multiply (1/6 and 1/12 rounded) instead of dividing: the same to one
+// rounding of a correction term ≲ 1e-6 of the increment, and off the divider.
+#[inline(always)]
 fn add_previous(phi: &mut Vector3<f64>, dv_sf: &mut Vector3<f64>, th: &Vector3<f64>, v: &Vector3<f64>, hist: &ConingHistory) {
     if hist.valid {
-        *phi += hist.theta.cross(th) / 12.0;
-        *dv_sf += (hist.theta.cross(v) + hist.dv.cross(th)) / 12.0;
+        *phi += hist.theta.cross(th) * (1.0 / 12.0);
+        *dv_sf += (hist.theta.cross(v) + hist.dv.cross(th)) * (1.0 / 12.0);
+    }
+}
+
+/// [`interval_increments`] for one sub-sample and a closed-form algorithm (every algorithm
+/// but [`Coning::Exact`]): the same arithmetic without the sub-sample loop, for the per-step
+/// hot path. `th`, `v` the interval's increments (rad, m/s); the caller records them in the
+/// history ([`ConingHistory::record_one`]) once the step has succeeded.
+#[inline(always)]
+pub(crate) fn increments_one(alg: Coning, th: &Vector3<f64>, v: &Vector3<f64>, hist: &ConingHistory) -> (Vector3<f64>, Vector3<f64>) {
+    let mut phi = *th;
+    let mut dv_sf = v + 0.5 * th.cross(v);
+    if alg != Coning::None {
+        dv_sf += th.cross(&th.cross(v)) * (1.0 / 6.0);
+        add_previous(&mut phi, &mut dv_sf, th, v, hist);
+    }
+    (phi, dv_sf)
+}
+
+impl ConingHistory {
+    /// The history after an interval of one sub-sample `th`, `v` (rad, m/s) of length `dt`
+    /// (s), field by field (no temporary of the whole struct in the step).
+    #[inline(always)]
+    pub(crate) fn record_one(&mut self, th: &Vector3<f64>, v: &Vector3<f64>, dt: f64) {
+        self.valid = true;
+        self.theta = *th;
+        self.dv = *v;
+        self.theta_last = *th;
+        self.dv_last = *v;
+        self.h_last = dt;
     }
 }
 
