@@ -9,7 +9,7 @@ use pyo3::types::PyDict;
 use schuler::earth::normal_gravity::NormalGravity;
 use schuler::earth::Ellipsoid;
 use schuler::trajectory::scenarios::figure8_segments;
-use schuler::trajectory::{generate_with, EcefTrajectory, GenOptions, Oscillation, Segment, Start, Trajectory};
+use schuler::trajectory::{generate_with, EcefTrajectory, GenOptions, ImuRecord, Oscillation, Segment, Start, Trajectory};
 
 use crate::convert::{rows_to_py, slice1, slice2, to_py_err, vec_to_py};
 
@@ -83,23 +83,32 @@ fn trajectory_generate<'py>(
     let tr = build(slice1("start", &start)?, slice2("segments", &segments, 5)?, slice2("oscillations", &oscillations, 5)?, earth_rate)?;
     let opts = GenOptions { nodes, max_step, adaptive: nodes <= 8 };
     let rec = py.detach(|| generate_with(&tr, dt, n, subsamples, opts)).map_err(to_py_err)?;
-    let d = PyDict::new(py);
-    d.set_item("dt", rec.dt)?;
+    let d = record_dict(py, rec)?;
     d.set_item("max_step", opts.max_step.unwrap_or(tr.max_step()))?;
     d.set_item("g0", tr.g0())?;
-    d.set_item("t", vec_to_py(py, rec.t))?;
-    d.set_item("lat", vec_to_py(py, rec.lat))?;
-    d.set_item("lon", vec_to_py(py, rec.lon))?;
-    d.set_item("alt", vec_to_py(py, rec.alt))?;
-    d.set_item("v_n", rows_to_py(py, rec.v_n, 3)?)?;
-    d.set_item("q_nb", rows_to_py(py, rec.q_nb, 4)?)?;
-    d.set_item("euler", rows_to_py(py, rec.euler, 3)?)?;
-    d.set_item("w_ib_b", rows_to_py(py, rec.w_ib_b, 3)?)?;
-    d.set_item("f_ib_b", rows_to_py(py, rec.f_ib_b, 3)?)?;
-    d.set_item("theta_b", rows_to_py(py, rec.theta_b, 3)?)?;
-    d.set_item("dv_b", rows_to_py(py, rec.dv_b, 3)?)?;
-    d.set_item("theta_sub", rows_to_py(py, rec.theta_sub, 3)?)?;
-    d.set_item("dv_sub", rows_to_py(py, rec.dv_sub, 3)?)?;
+    Ok(d)
+}
+
+/// The arrays of an [`ImuRecord`] as a dict (`dt`, `t`, `lat`, `lon`, `alt`, and rows).
+fn record_dict(py: Python<'_>, rec: ImuRecord) -> PyResult<Bound<'_, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("dt", rec.dt)?;
+    for (key, v) in [("t", rec.t), ("lat", rec.lat), ("lon", rec.lon), ("alt", rec.alt)] {
+        d.set_item(key, vec_to_py(py, v))?;
+    }
+    for (key, v, w) in [
+        ("v_n", rec.v_n, 3),
+        ("q_nb", rec.q_nb, 4),
+        ("euler", rec.euler, 3),
+        ("w_ib_b", rec.w_ib_b, 3),
+        ("f_ib_b", rec.f_ib_b, 3),
+        ("theta_b", rec.theta_b, 3),
+        ("dv_b", rec.dv_b, 3),
+        ("theta_sub", rec.theta_sub, 3),
+        ("dv_sub", rec.dv_sub, 3),
+    ] {
+        d.set_item(key, rows_to_py(py, v, w)?)?;
+    }
     Ok(d)
 }
 
@@ -160,26 +169,8 @@ fn trajectory_polar_circling<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let tr = EcefTrajectory::polar_circling(north, radius, period, lon_rate, alt, roll_amplitude).map_err(to_py_err)?;
     let rec = py.detach(|| tr.record(dt, n, subsamples)).map_err(to_py_err)?;
-    let d = PyDict::new(py);
-    d.set_item("dt", dt)?;
-    d.set_item("t", vec_to_py(py, rec.t))?;
-    for (key, v) in [("lat", rec.lat), ("lon", rec.lon), ("alt", rec.alt)] {
-        d.set_item(key, vec_to_py(py, v))?;
-    }
-    for (key, v, w) in [
-        ("r_e", rec.r_e, 3),
-        ("v_e", rec.v_e, 3),
-        ("q_eb", rec.q_eb, 4),
-        ("v_n", rec.v_n, 3),
-        ("q_nb", rec.q_nb, 4),
-        ("euler", rec.euler, 3),
-        ("w_ib_b", rec.w_ib_b, 3),
-        ("f_ib_b", rec.f_ib_b, 3),
-        ("theta_b", rec.theta_b, 3),
-        ("dv_b", rec.dv_b, 3),
-        ("theta_sub", rec.theta_sub, 3),
-        ("dv_sub", rec.dv_sub, 3),
-    ] {
+    let d = record_dict(py, rec.imu)?;
+    for (key, v, w) in [("r_e", rec.r_e, 3), ("v_e", rec.v_e, 3), ("q_eb", rec.q_eb, 4)] {
         d.set_item(key, rows_to_py(py, v, w)?)?;
     }
     Ok(d)

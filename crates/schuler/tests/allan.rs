@@ -200,18 +200,24 @@ fn multi_axis_equals_each_column_alone() {
     }
 }
 
-/// NBS14 1000-point frequency data, OADEV/MDEV/OHDEV/ADEV/HDEV/TDEV/TOTDEV at τ = 1, 10, 100 s (NIST SP1065 Table 31,
-/// pp. 107–108; also ../shared/vectors/allan/allan_reference_values.json).
-#[test]
-fn nbs14_1000_point_published_values() {
+/// The NBS14 1000-point fractional-frequency set: Park–Miller `n_{i+1} = 16807 n_i mod
+/// (2³¹ − 1)` from 1234567890, `y_i = n_i/(2³¹ − 1)` (SP1065 §12.2).
+fn nbs14_1000() -> Vec<f64> {
     let mut n = 1234567890u64;
-    let y: Vec<f64> = (0..1000)
+    (0..1000)
         .map(|_| {
             let v = n as f64 / 2147483647.0;
             n = (16807 * n) % 2147483647;
             v
         })
-        .collect();
+        .collect()
+}
+
+/// NBS14 1000-point frequency data, OADEV/MDEV/OHDEV/ADEV/HDEV/TDEV/TOTDEV at τ = 1, 10, 100 s (NIST SP1065 Table 31,
+/// pp. 107–108; also ../shared/vectors/allan/allan_reference_values.json).
+#[test]
+fn nbs14_1000_point_published_values() {
+    let y = nbs14_1000();
     let m = [1, 10, 100];
     let cases = [
         (Deviation::Allan, [0.2922319, 0.09159953, 0.03241343]),
@@ -246,14 +252,7 @@ fn last_digit_unit(v: f64) -> f64 {
 /// deviation of τ-averages at τ = 1, 10, 100 s (SP1065 Table 31).
 #[test]
 fn nbs14_1000_point_parabolic_and_standard_deviation() {
-    let mut n = 1234567890u64;
-    let y: Vec<f64> = (0..1000)
-        .map(|_| {
-            let v = n as f64 / 2147483647.0;
-            n = (16807 * n) % 2147483647;
-            v
-        })
-        .collect();
+    let y = nbs14_1000();
     let m = [1, 2, 4, 8, 16, 32, 64, 128, 256];
     let want = [
         0.292231878106752,

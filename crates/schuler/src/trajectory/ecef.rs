@@ -42,7 +42,7 @@ use std::f64::consts::PI;
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::generate::nodes_for;
+use super::generate::{nodes_for, ImuRecord};
 use super::quadrature::GaussLegendre;
 use crate::attitude::{dcm_from_euler, quat_from_dcm, quat_multiply, Euler, Quat};
 use crate::earth::local_frames::dcm_ecef_to_ned;
@@ -372,76 +372,54 @@ impl<'a> EcefGenerator<'a> {
     }
 }
 
-/// A whole record of an [`EcefTrajectory`]: truth at the `n + 1` boundaries and ideal
-/// increments over the `n` intervals, flat row-major (the NumPy bindings' layout).
-#[derive(Debug, Clone, Default, PartialEq)]
+/// A whole record of an [`EcefTrajectory`]: the [`ImuRecord`] (truth in the navigator's NED
+/// form at the `n + 1` boundaries, ideal increments over the `n` intervals) plus the ECEF truth,
+/// which stays regular over the poles (on the polar axis the NED rows use whatever longitude
+/// `ecef_to_lla` gives).
+#[derive(Debug, Clone, PartialEq)]
 pub struct EcefRecord {
-    /// Boundary times, s (n+1).
-    pub t: Vec<f64>,
-    /// Position r_eb_e, m (n+1 × 3); regular over the poles.
+    /// Truth (NED form) and increments, flat row-major.
+    pub imu: ImuRecord,
+    /// Position r_eb_e, m ((n+1)×3).
     pub r_e: Vec<f64>,
-    /// Velocity relative to the earth in ECEF, m/s (n+1 × 3).
+    /// Velocity relative to the earth in ECEF, m/s ((n+1)×3).
     pub v_e: Vec<f64>,
-    /// `q_eb`, scalar first (n+1 × 4).
+    /// `q_eb`, scalar first ((n+1)×4).
     pub q_eb: Vec<f64>,
-    /// Geodetic latitude, longitude (rad) and height (m) (n+1 each); on the polar axis the
-    /// longitude is whatever `ecef_to_lla` gives and the NED rows below use it.
-    pub lat: Vec<f64>,
-    /// Longitude, rad (n+1).
-    pub lon: Vec<f64>,
-    /// Height above the ellipsoid, m (n+1).
-    pub alt: Vec<f64>,
-    /// NED velocity, m/s (n+1 × 3).
-    pub v_n: Vec<f64>,
-    /// `q_nb`, scalar first, q0 ≥ 0 (n+1 × 4).
-    pub q_nb: Vec<f64>,
-    /// Z-Y-X Euler angles (roll, pitch, yaw) of `q_nb`, rad (n+1 × 3).
-    pub euler: Vec<f64>,
-    /// Gyro rate and specific force at the boundaries, rad/s and m/s² (n+1 × 3 each).
-    pub w_ib_b: Vec<f64>,
-    /// Specific force f_ib_b at the boundaries, m/s² (n+1 × 3).
-    pub f_ib_b: Vec<f64>,
-    /// Interval increments, rad and m/s (n × 3 each).
-    pub theta_b: Vec<f64>,
-    /// Velocity increments over each interval, m/s (n × 3).
-    pub dv_b: Vec<f64>,
-    /// Sub-interval increments (n·subsamples × 3 each).
-    pub theta_sub: Vec<f64>,
-    /// Sub-interval velocity increments, m/s (n·subsamples × 3).
-    pub dv_sub: Vec<f64>,
 }
 
 impl EcefTrajectory {
     /// `n` intervals of `dt` s (each split into `subsamples`) from t = 0: the
-    /// [`EcefGenerator`] run to the end, with the truth in ECEF and in the navigator's NED form.
+    /// [`EcefGenerator`] run to the end.
     pub fn record(&self, dt: f64, n: usize, subsamples: usize) -> Result<EcefRecord> {
         let mut gen = EcefGenerator::new(self, dt, subsamples)?;
-        let mut rec = EcefRecord::default();
+        let mut imu = ImuRecord { dt, subsamples, ..ImuRecord::default() };
+        let (mut r_e, mut v_e, mut q_eb) = (Vec::new(), Vec::new(), Vec::new());
         let (mut th, mut dv) = (vec![0.0; 3 * subsamples], vec![0.0; 3 * subsamples]);
         for k in 0..=n {
             let truth = gen.truth()?;
             let s = truth.nav_state(&self.gravity)?;
             let e = crate::attitude::euler_from_quat(s.q_nb);
-            rec.t.push(truth.t);
-            rec.r_e.extend_from_slice(&truth.r_e);
-            rec.v_e.extend_from_slice(&truth.v_e);
-            rec.q_eb.extend_from_slice(&truth.q_eb);
-            rec.lat.push(s.lat);
-            rec.lon.push(s.lon);
-            rec.alt.push(truth.alt);
-            rec.v_n.extend_from_slice(&s.v_n);
-            rec.q_nb.extend_from_slice(&s.q_nb.to_array());
-            rec.euler.extend_from_slice(&[e.roll, e.pitch, e.yaw]);
-            rec.w_ib_b.extend_from_slice(&truth.w_ib_b);
-            rec.f_ib_b.extend_from_slice(&truth.f_ib_b);
+            r_e.extend_from_slice(&truth.r_e);
+            v_e.extend_from_slice(&truth.v_e);
+            q_eb.extend_from_slice(&truth.q_eb);
+            imu.t.push(truth.t);
+            imu.lat.push(s.lat);
+            imu.lon.push(s.lon);
+            imu.alt.push(truth.alt);
+            imu.v_n.extend_from_slice(&s.v_n);
+            imu.q_nb.extend_from_slice(&s.q_nb.to_array());
+            imu.euler.extend_from_slice(&[e.roll, e.pitch, e.yaw]);
+            imu.w_ib_b.extend_from_slice(&truth.w_ib_b);
+            imu.f_ib_b.extend_from_slice(&truth.f_ib_b);
             if k < n {
                 let (a, b) = gen.advance(&mut th, &mut dv)?;
-                rec.theta_b.extend_from_slice(&a);
-                rec.dv_b.extend_from_slice(&b);
-                rec.theta_sub.extend_from_slice(&th);
-                rec.dv_sub.extend_from_slice(&dv);
+                imu.theta_b.extend_from_slice(&a);
+                imu.dv_b.extend_from_slice(&b);
+                imu.theta_sub.extend_from_slice(&th);
+                imu.dv_sub.extend_from_slice(&dv);
             }
         }
-        Ok(rec)
+        Ok(EcefRecord { imu, r_e, v_e, q_eb })
     }
 }
