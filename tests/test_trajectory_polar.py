@@ -46,7 +46,7 @@ def test_truth_passes_over_the_pole_and_is_self_consistent(record: tr.ImuData) -
     np.testing.assert_allclose(v_fd, d.v_e[1:-1], atol=2e-3)
 
 
-@pytest.mark.parametrize("frame", ["wander", "ecef"])
+@pytest.mark.parametrize("frame", ["wander", "ecef", "eci"])
 def test_navigators_cross_the_pole_within_the_manoeuvring_bounds(record: tr.ImuData, frame: str) -> None:
     d = record
     res = sd.integrate(

@@ -145,7 +145,7 @@ _CONING = ("none", "one_previous", "two_sample", "three_sample", "four_sample", 
 @click.option("--init-roll-deg", type=float, help="Initial roll (Z-Y-X Euler), degrees [default: 0].")
 @click.option("--init-pitch-deg", type=float, help="Initial pitch (Z-Y-X Euler), degrees [default: 0].")
 @click.option("--init-yaw-deg", type=float, help="Initial yaw / heading (Z-Y-X Euler), degrees from north [default: 0].")
-@click.option("--frame", type=click.Choice(["ned", "wander", "ecef"]), default="ned", show_default=True, help="Mechanization frame.")
+@click.option("--frame", type=click.Choice(["ned", "wander", "ecef", "eci"]), default="ned", show_default=True, help="Mechanization frame.")
 @click.option("--coning", type=click.Choice(_CONING), default="two_sample", show_default=True,
               help="Coning/sculling algorithm (three/four_sample need --subsamples 3/4).")
 @click.option("--subsamples", type=click.IntRange(1, 8), default=1, show_default=True,

@@ -26,7 +26,7 @@ from schuler._validate import FloatArray, as_array
 
 __all__ = ["CONING", "FRAMES", "OUTPUTS", "Navigator", "StrapdownResult", "increments_from_rates", "integrate"]
 
-FRAMES = ("ned", "wander", "ecef")
+FRAMES = ("ned", "wander", "ecef", "eci")
 CONING = ("none", "one_previous", "two_sample", "three_sample", "four_sample", "exact")
 #: Optional per-step outputs of Figs. 3.21/3.22 (``outputs="all"`` selects all of them).
 OUTPUTS = ("a_n", "f_b", "w_ib_b", "w_ib_n", "c_nb")
@@ -184,8 +184,9 @@ def integrate(
         Initial NED velocity, m/s.
     q_nb : (4,) array
         Initial attitude, scalar first (``v_n = q_nb (x) v_b (x) q_nb*``).
-    frame : {"ned", "wander", "ecef"}
-        Mechanization frame (``"wander"`` has no singularity at the poles).
+    frame : {"ned", "wander", "ecef", "eci"}
+        Mechanization frame (``"wander"``, ``"ecef"`` and ``"eci"`` have no singularity at the
+        poles; ``"eci"`` coincides with ECEF at the start).
     coning : {"none", "one_previous", "two_sample", "three_sample", "four_sample", "exact"}
         Coning / sculling algorithm. ``"two_sample"`` with ``subsamples=1`` uses the previous
         interval as first sample (same as ``"one_previous"``); three/four_sample need 3/4

@@ -65,7 +65,7 @@ fn run_stationary(frame: MechFrame, lat: f64, lon: f64, seconds: f64, rate: f64)
 
 #[test]
 fn stationary_one_hour_45deg_100hz_all_frames() {
-    for frame in [MechFrame::Ned, MechFrame::Wander, MechFrame::Ecef] {
+    for frame in [MechFrame::Ned, MechFrame::Wander, MechFrame::Ecef, MechFrame::Eci] {
         let (init, nav) = run_stationary(frame, 45.0 * DEG, 7.0 * DEG, 3600.0, 100.0);
         let s = nav.state().unwrap();
         let dh = horizontal_error(s.lat, s.lon, init.lat, init.lon, init.alt);
@@ -85,7 +85,7 @@ fn stationary_at_both_poles_wander_and_ecef() {
         let q = q_nb0();
         let bad = Navigator::new(cfg(MechFrame::Ned), NavState { lat, lon: 0.3, alt: 0.0, v_n: [0.0; 3], q_nb: q });
         assert!(bad.is_err(), "NED at the pole must be refused");
-        for frame in [MechFrame::Wander, MechFrame::Ecef] {
+        for frame in [MechFrame::Wander, MechFrame::Ecef, MechFrame::Eci] {
             let (init, nav) = run_stationary(frame, lat, 0.3, 600.0, 100.0);
             let s = nav.state().unwrap();
             // distance from the pole along the meridian, m
@@ -281,7 +281,7 @@ fn batch_equals_streaming_bit_for_bit_and_chunks_equal_one_call() {
     let n = 2000;
     let (th, dv) = ramp_inputs(n, dt);
     let init = NavState { lat: 0.7, lon: -2.0, alt: 300.0, v_n: [50.0, -20.0, 1.0], q_nb: q_nb0() };
-    for frame in [MechFrame::Ned, MechFrame::Wander, MechFrame::Ecef] {
+    for frame in [MechFrame::Ned, MechFrame::Wander, MechFrame::Ecef, MechFrame::Eci] {
         for coning in [Coning::TwoSample, Coning::Exact] {
             let config = Config { frame, coning, ..Config::default() };
             let sol = integrate(config, init, &[dt], &th, &dv, None, 1, true).unwrap();
@@ -340,9 +340,10 @@ fn ned_wander_ecef_agree_on_a_moving_record() {
     let a = run(MechFrame::Ned, GravityEval::Local);
     let b = run(MechFrame::Wander, GravityEval::Local);
     let c = run(MechFrame::Ecef, GravityEval::Local);
+    let e = run(MechFrame::Eci, GravityEval::Local);
     // the local gravity model against exact evaluation at every step (documented ≲ 5e-11 m/s²)
     let d = run(MechFrame::Ned, GravityEval::Exact);
-    for (name, o) in [("wander", &b), ("ecef", &c), ("ned exact gravity", &d)] {
+    for (name, o) in [("wander", &b), ("ecef", &c), ("eci", &e), ("ned exact gravity", &d)] {
         let dh = horizontal_error(o.lat[1], o.lon[1], a.lat[1], a.lon[1], 300.0);
         let qa = Quat::from_array([a.q_nb[4], a.q_nb[5], a.q_nb[6], a.q_nb[7]]);
         let qo = Quat::from_array([o.q_nb[4], o.q_nb[5], o.q_nb[6], o.q_nb[7]]);

@@ -161,15 +161,15 @@ fn increments_converge_under_refinement() {
 
 /// One north-pole crossing (3 min at 100 Hz, short enough for debug builds).
 #[test]
-fn wander_and_ecef_cross_the_north_pole() {
-    let frames = [MechFrame::Wander, MechFrame::Ecef];
+fn wander_ecef_eci_cross_the_north_pole() {
+    let frames = [MechFrame::Wander, MechFrame::Ecef, MechFrame::Eci];
     check("north pole, 180 s", &frames, &fly(&circling(true), &frames, 180.0, 100.0));
 }
 
 #[test]
 #[cfg_attr(debug_assertions, ignore = "1 h at 100 Hz: run with --release (as CI does)")]
-fn wander_and_ecef_one_hour_over_each_pole_100hz() {
-    let frames = [MechFrame::Wander, MechFrame::Ecef];
+fn wander_ecef_eci_one_hour_over_each_pole_100hz() {
+    let frames = [MechFrame::Wander, MechFrame::Ecef, MechFrame::Eci];
     check("north pole, 1 h", &frames, &fly(&circling(true), &frames, HOUR, 100.0));
     check("south pole, 1 h", &frames, &fly(&circling(false), &frames, HOUR, 100.0));
 }

@@ -69,11 +69,11 @@ fn check(name: &str, e: &Errors) {
 
 #[test]
 #[cfg_attr(debug_assertions, ignore = "1 h at 100 Hz: run with --release (as CI does)")]
-fn figure8_one_hour_100hz_ned_wander_ecef() {
+fn figure8_one_hour_100hz_ned_wander_ecef_eci() {
     let period = scenarios::figure8_period(100.0, 3.0 * DEG, 10.0).unwrap();
     let laps = (3600.0 / period).ceil() as usize + 1;
     let traj = scenarios::figure8(45.0 * DEG, 7.0 * DEG, 1000.0, 100.0, 30.0 * DEG, 3.0 * DEG, 10.0, laps).unwrap();
-    for frame in [MechFrame::Ned, MechFrame::Wander, MechFrame::Ecef] {
+    for frame in [MechFrame::Ned, MechFrame::Wander, MechFrame::Ecef, MechFrame::Eci] {
         check(&format!("figure-8 {frame:?}"), &fly(&traj, frame, 3600.0, 100.0));
     }
 }

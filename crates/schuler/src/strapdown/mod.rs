@@ -21,7 +21,8 @@
 //!    update; see [`crate::attitude::quat_propagate_body`].)
 //!
 //! The same steps run in the wander-azimuth frame (position as the quaternion `q_ew`, no
-//! singularity at the poles) and in ECEF (`r_e`, `v_e`, `q_eb`); every frame reports geodetic
+//! singularity at the poles), in ECEF (`r_e`, `v_e`, `q_eb`) and in ECI (`r_i`, `v_i`, `q_ib`,
+//! without the rotating-frame terms); every frame reports geodetic
 //! position, NED velocity and `q_nb`. The vertical channel is free (unstable, §3.8.1) or damped
 //! by an altimeter through the third-order loop of [`VerticalChannel`].
 
@@ -49,18 +50,24 @@ pub enum MechFrame {
     Wander,
     /// Earth-centred earth-fixed: state `r_e`, `v_e`, `q_eb`.
     Ecef,
+    /// Earth-centred inertial, coinciding with ECEF at the navigator's start (`c_ei(t) =
+    /// R3(ω t)`, t from the start): state `r_i`, inertial velocity `v_i = ṙ_i`, `q_ib`. No
+    /// Coriolis, transport or frame-rotation terms; gravitation (without the centrifugal part)
+    /// in `i`.
+    Eci,
 }
 
 impl MechFrame {
-    /// Parses `"ned"`, `"wander"`, `"ecef"`.
+    /// Parses `"ned"`, `"wander"`, `"ecef"`, `"eci"`.
     pub fn parse(name: &str) -> Result<MechFrame> {
         match name {
             "ned" => Ok(MechFrame::Ned),
             "wander" => Ok(MechFrame::Wander),
             "ecef" => Ok(MechFrame::Ecef),
+            "eci" => Ok(MechFrame::Eci),
             _ => Err(Error::OutOfRange {
                 arg: "frame",
-                message: format!("unknown mechanization frame {name:?}; expected one of ned, wander, ecef"),
+                message: format!("unknown mechanization frame {name:?}; expected one of ned, wander, ecef, eci"),
             }),
         }
     }

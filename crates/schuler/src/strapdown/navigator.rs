@@ -224,11 +224,15 @@ impl Navigator {
                 nav.pos = Vector3::new(0.0, 0.0, init.alt);
                 nav.rho_prev = v3(ell.transport_rate_w(init.lat, init.alt, 0.0, init.v_n)?);
             }
-            MechFrame::Ecef => {
+            MechFrame::Ecef | MechFrame::Eci => {
                 let c_en = dcm_ecef_to_ned(init.lat, init.lon)?.transpose();
                 nav.pos = v3(ell.lla_to_ecef(geo)?);
                 nav.v = c_en * v_n;
                 nav.q = unit(quat_multiply(quat_from_dcm(&c_en), q_nb));
+                if cfg.frame == MechFrame::Eci {
+                    // i = e at the start: r_i = r_e, v_i = v_e + ω × r_e, q_ib = q_eb
+                    nav.v += Vector3::new(0.0, 0.0, ell.omega).cross(&nav.pos);
+                }
             }
         }
         Ok(nav)
@@ -369,6 +373,7 @@ impl Navigator {
             MechFrame::Ned => self.step_ned(dt, phi, dv_sf_b, alt_ref),
             MechFrame::Wander => self.step_wander(dt, phi, dv_sf_b, alt_ref),
             MechFrame::Ecef => self.step_ecef(dt, phi, dv_sf_b, alt_ref),
+            MechFrame::Eci => self.step_eci(dt, phi, dv_sf_b, alt_ref),
         }
     }
 
@@ -535,6 +540,43 @@ impl Navigator {
         Ok(())
     }
 
+    /// `c_ei` at time `t` (s from the start): `r_e = c_ei r_i`, a rotation by ω t about z.
+    fn c_ei(&self, t: f64) -> Matrix3<f64> {
+        let (s, c) = (self.ell.omega * t).sin_cos();
+        Matrix3::new(c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0)
+    }
+
+    /// ECI step: `v_i(k) = v_i(k−1) + c_ib(k−1) Δv_sf_b + G_i(r_mid) T` (the inertial frame does
+    /// not rotate, so no ζ, Coriolis or transport terms), `r_i` by the trapezoid, `q_ib(k) =
+    /// q_ib(k−1) ⊗ exp(φ)`. G is the normal field's gravitation (gravity minus the centrifugal
+    /// term), evaluated in ECEF at the mid-interval time.
+    fn step_eci(&mut self, dt: f64, phi: &Vector3<f64>, dv_sf_b: &Vector3<f64>, alt_ref: Option<f64>) -> Result<()> {
+        let r0 = self.pos;
+        let v0 = self.v;
+        let v_mid = v0 + 0.5 * self.dv_prev;
+        let r_m = r0 + 0.5 * dt * v_mid;
+        let c_ei_m = self.c_ei(self.t + 0.5 * dt);
+        let g = c_ei_m.transpose() * v3(self.grav.gravitation_e(&arr(&(c_ei_m * r_m)))?);
+        let dv = Self::velocity_change(&self.q, dv_sf_b, &Vector3::zeros(), &Vector3::zeros(), &g, &v_mid, dt);
+        let mut v1 = v0 + dv;
+        let mut r1 = r0 + 0.5 * dt * (v0 + v1);
+        let q1 = unit(quat_multiply(self.q, quat_exp(phi)));
+        if alt_ref.is_some() || self.vbias != 0.0 {
+            let c_ie = self.c_ei(self.t + dt).transpose();
+            let geo = self.ell.ecef_to_lla(arr(&(c_ie.transpose() * r1)))?;
+            let c_ne = dcm_ecef_to_ned(geo.lat, geo.lon)?;
+            let down = c_ie * Vector3::new(c_ne[(2, 0)], c_ne[(2, 1)], c_ne[(2, 2)]);
+            let (dh, dvd) = self.vertical_loop(dt, geo.alt, alt_ref);
+            r1 -= dh * down;
+            v1 += dvd * down;
+        }
+        self.pos = r1;
+        self.v = v1;
+        self.q = q1;
+        self.dv_prev = v1 - v0;
+        Ok(())
+    }
+
     /// Current state in the common form (geodetic position, NED velocity, `q_nb`).
     #[inline]
     pub fn state(&self) -> Result<NavState> {
@@ -554,7 +596,9 @@ impl Navigator {
             MechFrame::Ned => Quat::IDENTITY,
             _ => quat_from_dcm(&c_nf),
         };
-        let v_n = c_nf * self.v;
+        // ECI: the velocity relative to the earth is v_i − ω × r_i
+        let v_rel = if self.cfg.frame == MechFrame::Eci { self.v - Vector3::new(0.0, 0.0, self.ell.omega).cross(&self.pos) } else { self.v };
+        let v_n = c_nf * v_rel;
         let q_nb = if self.cfg.frame == MechFrame::Ned { self.q } else { unit(quat_multiply(q_nf, self.q)) };
         // q and −q are the same rotation: report the one with q0 ≥ 0
         let q_nb = q_nb.canonical();
@@ -573,6 +617,11 @@ impl Navigator {
             MechFrame::Ecef => {
                 let geo = self.ell.ecef_to_lla(arr(&self.pos))?;
                 (geo.lat, geo.lon, geo.alt, dcm_ecef_to_ned(geo.lat, geo.lon)?)
+            }
+            MechFrame::Eci => {
+                let c_ei = self.c_ei(self.t);
+                let geo = self.ell.ecef_to_lla(arr(&(c_ei * self.pos)))?;
+                (geo.lat, geo.lon, geo.alt, dcm_ecef_to_ned(geo.lat, geo.lon)? * c_ei)
             }
         })
     }
