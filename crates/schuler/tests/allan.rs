@@ -231,20 +231,19 @@ fn nbs14_1000_point_published_values() {
     for (kind, want) in cases {
         let got = deviation_from_rate(kind, &y, 1, 1.0, &m).unwrap();
         for i in 0..3 {
-            assert!((got[i] - want[i]).abs() <= last_digit_unit(want[i]), "{kind:?} m={}: {} vs {}", m[i], got[i], want[i]);
+            assert!((got[i] - want[i]).abs() <= half_unit(want[i]), "{kind:?} m={}: {} vs {}", m[i], got[i], want[i]);
         }
     }
 }
 
-/// One unit in the last digit of the published value `v` (its shortest decimal form): the
-/// tables round to 7 significant digits, or 6 where the 7th is a 0 that the JSON drops, and
-/// SP1065 prints HDEV(τ = 1 s) of the 10-point set as 70.80608 but the identical OHDEV as
-/// 70.80607 (the value is 70.806073), so half a unit is too tight for a few last digits.
-fn last_digit_unit(v: f64) -> f64 {
+/// Half a unit in the last digit of the published value `v` (its shortest decimal form: the
+/// tables round to 7 significant digits, or 6 where the 7th is a 0 that the JSON drops), plus a
+/// few ulp for our own rounding.
+fn half_unit(v: f64) -> f64 {
     let text = format!("{:e}", v.abs()); // e.g. "3.91086e-2"
     let (mantissa, exp) = text.split_once('e').unwrap();
     let decimals = mantissa.split_once('.').map_or(0, |(_, f)| f.len()) as i32;
-    10f64.powi(exp.parse::<i32>().unwrap() - decimals) + 4.0 * f64::EPSILON * v.abs()
+    0.5 * 10f64.powi(exp.parse::<i32>().unwrap() - decimals) + 4.0 * f64::EPSILON * v.abs()
 }
 
 /// NBS14 1000-point data: PDEV at octave τ as computed by SigmaTheta (Vernotte's own
@@ -271,7 +270,7 @@ fn nbs14_1000_point_parabolic_and_standard_deviation() {
     }
     let got = deviation_from_rate(Deviation::StdDev, &y, 1, 1.0, &[1, 10, 100]).unwrap();
     for (g, w) in got.iter().zip([0.2884664, 0.09296352, 0.03206656]) {
-        assert!((g - w).abs() <= last_digit_unit(w), "STDDEV {g} vs {w}");
+        assert!((g - w).abs() <= half_unit(w), "STDDEV {g} vs {w}");
     }
 }
 
@@ -285,22 +284,25 @@ fn nbs14_10_point_published_values() {
         (Deviation::Modified, [91.22945, 74.78849]),
         (Deviation::Hadamard, [70.80607, 85.61487]),
         (Deviation::AllanNonOverlapping, [91.22945, 115.8082]),
-        (Deviation::HadamardNonOverlapping, [70.80608, 116.798]),
+        // SP1065 prints HDEV(τ = 1 s) as 70.80608 but the identical OHDEV as 70.80607: the
+        // value is 70.806073 (at m = 1 both estimators have the same terms), so the correctly
+        // rounded 70.80607 is used here
+        (Deviation::HadamardNonOverlapping, [70.80607, 116.798]),
         (Deviation::Time, [52.67135, 86.35831]),
         (Deviation::Total, [91.22945, 93.90379]),
     ];
     for (kind, want) in cases {
         let got = deviation_from_rate(kind, &y, 1, 1.0, &m).unwrap();
         for i in 0..2 {
-            assert!((got[i] - want[i]).abs() <= last_digit_unit(want[i]), "{kind:?} m={}: {} vs {}", m[i], got[i], want[i]);
+            assert!((got[i] - want[i]).abs() <= half_unit(want[i]), "{kind:?} m={}: {} vs {}", m[i], got[i], want[i]);
         }
     }
     // the published HTOTDEV (70.80607, 91.16396) carries the white-FM bias correction
     // 1/√(1 − 0.005) at m ≥ 2 (SP1065 §5.2.14); the core returns the uncorrected value
     let h = deviation_from_rate(Deviation::HadamardTotal, &y, 1, 1.0, &m).unwrap();
-    assert!((h[0] - 70.80607).abs() <= last_digit_unit(70.80607), "{h:?}");
+    assert!((h[0] - 70.80607).abs() <= half_unit(70.80607), "{h:?}");
     let corrected = h[1] / (1.0f64 - 0.005).sqrt();
-    assert!((corrected - 91.16396).abs() <= last_digit_unit(91.16396), "{corrected}");
+    assert!((corrected - 91.16396).abs() <= half_unit(91.16396), "{corrected}");
 }
 
 /// Alternating ±a around a bias b: ADEV(m odd) = √2·a/m, ADEV(m even) = 0, whatever b.
