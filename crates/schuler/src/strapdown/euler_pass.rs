@@ -122,35 +122,38 @@ fn row(q: &[f64]) -> (f64, f64, f64) {
     (atan2(-m23, m22), p, y)
 }
 
+/// The atan2 arguments `(y, x)` of yaw, pitch and roll of one row (formulas of [`row`]), and
+/// whether any of them needs [`row`]'s special cases.
+#[inline(always)]
+fn lane_args(q: &[f64]) -> ([(f64, f64); 3], bool) {
+    let c = dcm_from_quat(Quat::new(q[0], q[1], q[2], q[3]));
+    let (c00, c10) = (c[(0, 0)], c[(1, 0)]);
+    let r = (c00 * c00 + c10 * c10).sqrt();
+    let k = 1.0 / r;
+    let (sy, cy) = (c10 * k, c00 * k);
+    let m22 = cy * c[(1, 1)] - sy * c[(0, 1)];
+    let m23 = cy * c[(1, 2)] - sy * c[(0, 2)];
+    let bad = special(c10, c00) | special(-c[(2, 0)], r) | special(-m23, m22) | r.is_nan() | (r <= 1e-150);
+    ([(c10, c00), (-c[(2, 0)], r), (-m23, m22)], bad)
+}
+
 /// The pass: every row by the branch-free formulas (a loop the compiler vectorizes), flagging
 /// whether any row needs [`row`]'s special cases; those rows are then redone.
 #[inline(always)]
 fn rows(q_nb: &[f64], roll: &mut [f64], pitch: &mut [f64], yaw: &mut [f64]) {
     let n = roll.len().min(pitch.len()).min(yaw.len()).min(q_nb.len() / 4);
-    let mut bad = 0u64;
+    let mut any_bad = 0u64;
     for i in 0..n {
-        let q = &q_nb[4 * i..4 * i + 4];
-        let c = dcm_from_quat(Quat::new(q[0], q[1], q[2], q[3]));
-        let (c00, c10) = (c[(0, 0)], c[(1, 0)]);
-        let r = (c00 * c00 + c10 * c10).sqrt();
-        let k = 1.0 / r;
-        let (sy, cy) = (c10 * k, c00 * k);
-        let m22 = cy * c[(1, 1)] - sy * c[(0, 1)];
-        let m23 = cy * c[(1, 2)] - sy * c[(0, 2)];
-        bad |= (special(c10, c00) | special(-c[(2, 0)], r) | special(-m23, m22) | r.is_nan() | (r <= 1e-150)) as u64;
-        yaw[i] = atan2_lane(c10, c00);
-        pitch[i] = atan2_lane(-c[(2, 0)], r);
-        roll[i] = atan2_lane(-m23, m22);
+        let ([(y0, x0), (y1, x1), (y2, x2)], bad) = lane_args(&q_nb[4 * i..4 * i + 4]);
+        any_bad |= bad as u64;
+        yaw[i] = atan2_lane(y0, x0);
+        pitch[i] = atan2_lane(y1, x1);
+        roll[i] = atan2_lane(y2, x2);
     }
-    if bad != 0 {
+    if any_bad != 0 {
         for i in 0..n {
             let q = &q_nb[4 * i..4 * i + 4];
-            let c = dcm_from_quat(Quat::new(q[0], q[1], q[2], q[3]));
-            let (c00, c10) = (c[(0, 0)], c[(1, 0)]);
-            let r = (c00 * c00 + c10 * c10).sqrt();
-            let k = 1.0 / r;
-            let (m22, m23) = (c00 * k * c[(1, 1)] - c10 * k * c[(0, 1)], c00 * k * c[(1, 2)] - c10 * k * c[(0, 2)]);
-            if special(c10, c00) || special(-c[(2, 0)], r) || special(-m23, m22) || r.is_nan() || r <= 1e-150 {
+            if lane_args(q).1 {
                 (roll[i], pitch[i], yaw[i]) = row(q);
             }
         }

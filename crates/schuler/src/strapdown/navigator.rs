@@ -526,18 +526,26 @@ impl Navigator {
         let mut r1 = r0 + 0.5 * dt * (v0 + v1);
         let q1 = Self::attitude_update(self.q, &(w_ie * dt), phi);
         if alt_ref.is_some() || self.vbias != 0.0 {
-            let geo = self.ell.ecef_to_lla(arr(&r1))?;
-            let c_ne = dcm_ecef_to_ned(geo.lat, geo.lon)?;
-            let down = Vector3::new(c_ne[(2, 0)], c_ne[(2, 1)], c_ne[(2, 2)]);
-            let (dh, dvd) = self.vertical_loop(dt, geo.alt, alt_ref);
-            r1 -= dh * down;
-            v1 += dvd * down;
+            let (dr, dv) = self.vertical_loop_cartesian(dt, &r1, &Matrix3::identity(), alt_ref)?;
+            r1 += dr;
+            v1 += dv;
         }
         self.pos = r1;
         self.v = v1;
         self.q = q1;
         self.dv_prev = v1 - v0;
         Ok(())
+    }
+
+    /// The altimeter loop for a Cartesian mechanization frame f (ECEF: `c_ef = I`; ECI:
+    /// `c_ef = c_ei`) at the end of a step with position `r_f`: the position and velocity
+    /// corrections along the local down axis, resolved in f.
+    fn vertical_loop_cartesian(&mut self, dt: f64, r_f: &Vector3<f64>, c_ef: &Matrix3<f64>, alt_ref: Option<f64>) -> Result<(Vector3<f64>, Vector3<f64>)> {
+        let geo = self.ell.ecef_to_lla(arr(&(c_ef * r_f)))?;
+        let c_ne = dcm_ecef_to_ned(geo.lat, geo.lon)?;
+        let down = c_ef.transpose() * Vector3::new(c_ne[(2, 0)], c_ne[(2, 1)], c_ne[(2, 2)]);
+        let (dh, dvd) = self.vertical_loop(dt, geo.alt, alt_ref);
+        Ok((-dh * down, dvd * down))
     }
 
     /// `c_ei` at time `t` (s from the start): `r_e = c_ei r_i`, a rotation by ω t about z.
@@ -562,13 +570,9 @@ impl Navigator {
         let mut r1 = r0 + 0.5 * dt * (v0 + v1);
         let q1 = unit(quat_multiply(self.q, quat_exp(phi)));
         if alt_ref.is_some() || self.vbias != 0.0 {
-            let c_ie = self.c_ei(self.t + dt).transpose();
-            let geo = self.ell.ecef_to_lla(arr(&(c_ie.transpose() * r1)))?;
-            let c_ne = dcm_ecef_to_ned(geo.lat, geo.lon)?;
-            let down = c_ie * Vector3::new(c_ne[(2, 0)], c_ne[(2, 1)], c_ne[(2, 2)]);
-            let (dh, dvd) = self.vertical_loop(dt, geo.alt, alt_ref);
-            r1 -= dh * down;
-            v1 += dvd * down;
+            let (dr, dv) = self.vertical_loop_cartesian(dt, &r1, &self.c_ei(self.t + dt), alt_ref)?;
+            r1 += dr;
+            v1 += dv;
         }
         self.pos = r1;
         self.v = v1;
