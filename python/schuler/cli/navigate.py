@@ -1,5 +1,4 @@
-"""The ``schuler`` command line. Commands parse arguments, call the library and print; no
-navigation math lives here. Degrees appear only here, always suffixed (``--lat-deg``)."""
+"""``schuler navigate``: strapdown navigation of an IMU log into a solution file."""
 
 from __future__ import annotations
 
@@ -10,120 +9,8 @@ from typing import Any
 
 import click
 
-from schuler import __version__
-
-
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(__version__, prog_name="schuler")
-def main() -> None:
-    """schuler: a software inertial navigation system.
-
-    Frames, signs and units are documented in docs/conventions.md.
-    """
-
-
-@main.command()
-@click.option("--out", "out_path", type=click.Path(dir_okay=False, path_type=Path), default=Path("schuler-demo.html"),
-              show_default=True, help="HTML report to write (self-contained, plots embedded).")
-@click.option("--quick", is_flag=True, help="Small Monte Carlo and short runs (seconds; for tests). The Table 3.2 check needs the full 2 h runs.")
-@click.option("--no-report", is_flag=True, help="Only the self-check and figure-8 tables: no Monte Carlo, Allan step or report.")
-def demo(out_path: Path, quick: bool, no_report: bool) -> None:
-    """Run the built-in demonstration on default settings: self-check tables of the earth and
-    attitude models, a figure-8 with ideal sensors, the Table 3.2 free-inertial Monte Carlo
-    (CEP rates, seed §3.8), the Allan deviation of a simulated IMU, and an HTML report."""
-    from schuler.demo import DemoConfig, run_demo
-
-    run_demo(out=None if no_report else out_path, config=DemoConfig.quick() if quick else DemoConfig.full())
-
-
-@main.command()
-@click.argument("imu_file", type=click.Path(exists=True, dir_okay=False, path_type=Path))
-@click.option("--plot", "plot_path", type=click.Path(dir_okay=False, path_type=Path),
-              help="Log-log ADEV plot (PNG) with the fitted asymptotes; with several axes, one file per axis (NAME-x.png ...).")
-@click.option("--kind", type=click.Choice(["gyro", "accel"]), default="gyro", show_default=True, help="Sensor cluster to analyse.")
-@click.option("--axis", type=click.Choice(["x", "y", "z", "all"]), default="all", show_default=True, help="Body axis.")
-@click.option("--source", type=click.Choice(["increments", "rates"]), default=None,
-              help="Input columns to use when the log has both [default: increments].")
-def allan(imu_file: Path, plot_path: Path | None, kind: str, axis: str, source: str | None) -> None:
-    """Allan deviation and noise identification of an IMU log (CSV or Parquet, see
-    docs/file_formats.md): increments become average rates (dtheta/dt rad/s, dv/dt m/s^2),
-    ADEV per axis, identified quantization, random walk, bias instability, rate random walk and
-    rate ramp printed in the units users quote."""
-    import numpy as np
-    from rich.console import Console
-    from rich.table import Table
-
-    from schuler.demo import allan_axis
-    from schuler.io import ImuLogError, read_imu_log
-    from schuler.report import plots
-
-    try:
-        log = read_imu_log(imu_file, source=source)  # type: ignore[arg-type]
-    except (ImuLogError, ValueError) as exc:
-        raise _fail(exc) from None
-    if len(log) < 10:
-        raise _fail(ValueError(f"{imu_file}: {len(log)} intervals; the Allan deviation needs at least 10"))
-    dt = float(np.median(log.dt))
-    if float(np.max(np.abs(log.dt - dt))) > 1e-6 * dt:
-        raise _fail(ValueError(f"{imu_file}: the sample interval varies (median {dt} s, range {log.dt.min()}..{log.dt.max()} s); "
-                               "the Allan deviation needs uniform sampling"))  # fmt: skip
-    if log.source == "increments":
-        inc = log.theta_b if kind == "gyro" else log.dv_b
-        assert inc is not None
-        rate = (inc.sum(axis=1) if inc.ndim == 3 else inc) / dt
-    else:
-        r = log.w_ib_b if kind == "gyro" else log.f_ib_b
-        assert r is not None
-        rate = r
-    axes = ["x", "y", "z"] if axis == "all" else [axis]
-    units = "rad/s" if kind == "gyro" else "m/s^2"
-    results = {a: allan_axis(np.ascontiguousarray(rate[:, "xyz".index(a)]), dt, kind=kind) for a in axes}
-    table = Table(title=f"schuler allan {imu_file.name}: {kind}, {len(rate)} samples at {1 / dt:g} Hz ({len(rate) * dt / 3600:.3g} h), input {units}")
-    table.add_column("parameter")
-    for a in axes:
-        table.add_column(a, justify="right")
-    table.add_column("unit")
-    first = results[axes[0]]["params"].quoted()
-    for i, (name, _, unit) in enumerate(first):
-        table.add_row(name, *(f"{results[a]['params'].quoted()[i][1]:.4g}" for a in axes), unit)
-    table.add_row("method", *(results[a]["params"].method for a in axes), "")
-    Console().print(table)
-    if plot_path is not None:
-        for a in axes:
-            res = results[a]
-            p = plot_path if len(axes) == 1 else plot_path.with_name(f"{plot_path.stem}-{a}{plot_path.suffix or '.png'}")
-            p.write_bytes(plots.allan(res["taus"], res["adev"], lo=res["lo"], hi=res["hi"], params=res["params"], units=units,
-                                      title=f"{imu_file.name}: {kind} {a}"))  # fmt: skip
-            click.echo(f"wrote {p}")
-
-
-@main.command()
-@click.option("--lat-deg", type=float, required=True, help="Geodetic latitude, degrees north (-90..90).")
-@click.option("--lon-deg", type=float, required=True, help="Longitude, degrees east.")
-@click.option("--alt", "alt_m", type=float, default=0.0, show_default=True, help="Height above the WGS84 ellipsoid, m.")
-def earth(lat_deg: float, lon_deg: float, alt_m: float) -> None:
-    """Print the WGS84 earth model at a point: radii of curvature, normal gravity (NED),
-    EGM96 geoid height, ECEF position, earth rate."""
-    from schuler.report.earth_point import print_earth_point
-
-    if not -90.0 <= lat_deg <= 90.0:
-        raise click.BadParameter(f"must lie in [-90, 90] degrees, got {lat_deg}", param_hint="--lat-deg")
-    print_earth_point(lat_deg=lat_deg, lon_deg=lon_deg, alt_m=alt_m)
-
-
-@main.command()
-@click.option("--size", type=int, default=1_000_000, show_default=True, help="Items per batched call.")
-@click.option("--repeat", type=int, default=5, show_default=True, help="Timing repetitions (best is kept).")
-def bench(size: int, repeat: int) -> None:
-    """Print throughput (items per second) of the core kernels (same as python -m schuler.bench)."""
-    from schuler.bench import run_bench
-
-    run_bench(size=size, repeat=repeat)
-
-
-def _fail(exc: Exception) -> click.ClickException:
-    """A clean CLI error (exit code 1, ``Error: <message>``) from a library exception."""
-    return click.ClickException(str(exc))
+from schuler.cli import main
+from schuler.cli._common import CliError, FiniteFloat, check_output_path, fail, print_written
 
 
 _CONING = ("none", "one_previous", "two_sample", "three_sample", "four_sample", "exact")
@@ -199,7 +86,7 @@ def navigate(imu_file: Path, out_path: Path, init_file: Path | None, init_from_t
                 yaw=math.radians(values.get("yaw_deg", 0.0)),
             )  # fmt: skip
         except ValueError as exc:
-            raise _fail(exc) from None
+            raise fail(exc) from None
     console = Console(stderr=True)
     try:
         with progress_bar(imu_file, console) as update:
@@ -210,7 +97,7 @@ def navigate(imu_file: Path, out_path: Path, init_file: Path | None, init_from_t
                 progress=update,
             )  # fmt: skip
     except (ImuLogError, ValueError) as exc:
-        raise _fail(exc) from None
+        raise fail(exc) from None
     _print_navigation_summary(summary, imu_file, out_path)
 
 
@@ -277,51 +164,3 @@ def _print_navigation_summary(summary: Any, imu_file: Path, out_path: Path) -> N
     for k, v in rows:
         table.add_row(k, v)
     Console().print(table)
-
-
-@main.command()
-@click.argument("scenario", type=click.Path(exists=True, dir_okay=False, path_type=Path))
-@click.option("--out", "out_path", type=click.Path(dir_okay=False, path_type=Path), required=True,
-              help="Output .csv or .parquet: truth (t s, lat/lon rad, alt m, v_n/v_e/v_d m/s, q0..q3, roll/pitch/yaw rad) and ideal IMU (theta_* rad, dv_* m/s, w_* rad/s, f_* m/s^2).")
-def trajectory(scenario: Path, out_path: Path) -> None:
-    """Generate the reference trajectory of SCENARIO (a TOML file, see docs/trajectory.md) and
-    write truth and ideal IMU output to --out (readable by `schuler navigate`)."""
-    from schuler.trajectory import write_scenario
-
-    try:
-        written = write_scenario(scenario, out_path)
-    except (ValueError, OSError) as exc:
-        raise _fail(exc) from None
-    _print_written(written)
-
-
-@main.group()
-def imu() -> None:
-    """Inertial sensor models and IMU simulation."""
-
-
-@imu.command("simulate")
-@click.argument("scenario", type=click.Path(exists=True, dir_okay=False, path_type=Path))
-@click.option("--out", "out_path", type=click.Path(dir_okay=False, path_type=Path), required=True,
-              help="IMU log .parquet or .csv: t (s), measured dtheta_* (rad) and dv_* (m/s), ideal_dtheta_*/ideal_dv_*, flag columns.")
-def imu_simulate(scenario: Path, out_path: Path) -> None:
-    """Simulate the IMU of SCENARIO (a TOML file with [imu] and [scenario], see docs/imu.md)
-    and write its output as an IMU log (docs/file_formats.md) to --out."""
-    from schuler.io.simulated import write_simulated_log
-
-    try:
-        written = write_simulated_log(scenario, out_path)
-    except (ValueError, OSError) as exc:
-        raise _fail(exc) from None
-    _print_written(written)
-
-
-def _print_written(path: Path) -> None:
-    from schuler.io._tables import read_table_info
-
-    rows, columns = read_table_info(path)
-    click.echo(f"wrote {path}: {rows} rows, columns {', '.join(columns)}")
-
-
-if __name__ == "__main__":
-    main()

@@ -1,0 +1,44 @@
+"""The ``schuler`` command line. Commands parse arguments, call the library and print; no
+navigation math lives here. Degrees appear only here, always suffixed (``--lat-deg``).
+
+One module per command group (``cli/navigate.py``, ``cli/allan.py``, ...) over the shared
+option types and error handling of :mod:`schuler.cli._common`: every error is one line
+``Error: ...`` naming the argument, exit code 2."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import click
+
+from schuler import __version__
+from schuler.cli._common import fail
+
+
+class _Group(click.Group):
+    """A click group whose commands' bad-input failures (``ValueError``, ``OSError``) become
+    one-line CLI errors (exit code 2) instead of tracebacks; other exceptions are bugs and keep
+    their traceback."""
+
+    def invoke(self, ctx: click.Context) -> Any:
+        try:
+            return super().invoke(ctx)
+        except (click.ClickException, click.exceptions.Exit, click.Abort):
+            raise
+        except (ValueError, OSError) as exc:
+            raise fail(exc) from None
+
+
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="schuler")
+def main() -> None:
+    """schuler: a software inertial navigation system.
+
+    Frames, signs and units are documented in docs/conventions.md.
+    """
+
+
+# Register the commands (each module decorates onto `main`).
+from schuler.cli import allan, bench, demo, earth, imu, navigate, trajectory  # noqa: E402,F401
+
+__all__ = ["main"]

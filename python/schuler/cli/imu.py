@@ -1,0 +1,31 @@
+"""``schuler imu ...``: inertial sensor models and IMU simulation."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from schuler.cli import main
+from schuler.cli._common import CliError, FiniteFloat, check_output_path, fail, print_written
+
+
+@main.group(cls=type(main))
+def imu() -> None:
+    """Inertial sensor models and IMU simulation."""
+
+
+@imu.command("simulate")
+@click.argument("scenario", type=click.Path(exists=True, dir_okay=False, path_type=Path))
+@click.option("--out", "out_path", type=click.Path(dir_okay=False, path_type=Path), required=True,
+              help="IMU log .parquet or .csv: t (s), measured dtheta_* (rad) and dv_* (m/s), ideal_dtheta_*/ideal_dv_*, flag columns.")
+def imu_simulate(scenario: Path, out_path: Path) -> None:
+    """Simulate the IMU of SCENARIO (a TOML file with [imu] and [scenario], see docs/imu.md)
+    and write its output as an IMU log (docs/file_formats.md) to --out."""
+    from schuler.io.simulated import write_simulated_log
+
+    try:
+        written = write_simulated_log(scenario, out_path)
+    except (ValueError, OSError) as exc:
+        raise fail(exc) from None
+    print_written(written)
