@@ -156,3 +156,16 @@ def test_errors_name_argument_shape_and_index() -> None:
     # NED cannot cross the pole; the error names the step
     with pytest.raises(ValueError, match=r"(?s)step .*wander|wander.*step"):
         sd.integrate(1.0, np.zeros((5, 3)), np.zeros((5, 3)), lat=np.radians(89.99999), lon=0.0, alt=0.0, v_n=[500.0, 0.0, 0.0], q_nb=[1.0, 0, 0, 0])
+
+
+def test_navigator_run_altimeter_silently_ignored_without_altimeter_tau() -> None:
+    nav = sd.Navigator(lat=0.7, lon=0.1, alt=0.0, v_n=[0.0, 0.0, 0.0], q_nb=[1.0, 0.0, 0.0, 0.0])
+    z = np.zeros((4, 3))
+    with pytest.raises(ValueError, match="altimeter_tau"):
+        nav.run(0.01, z, z, altimeter=np.zeros(4))
+    with pytest.raises(ValueError, match="altimeter_tau"):
+        nav.step(0.01, z[0], z[0], alt_ref=0.0)
+    assert nav.steps == 0  # refused before any step
+    damped = sd.Navigator(lat=0.7, lon=0.1, alt=0.0, v_n=[0.0, 0.0, 0.0], q_nb=[1.0, 0.0, 0.0, 0.0], altimeter_tau=100.0)
+    damped.run(0.01, z, z, altimeter=np.zeros(4))
+    assert damped.steps == 4

@@ -248,6 +248,7 @@ class Navigator:
     ) -> None:
         init = _init(lat, lon, alt, v_n, q_nb)
         self._m = _positive_int("subsamples", subsamples)
+        self.altimeter_tau = None if altimeter_tau is None else float(altimeter_tau)
         self._nav = _core.StrapdownNavigator(
             lat=init[0], lon=init[1], alt=init[2], v_n=init[3], q_nb=init[4],
             frame=_choice("frame", frame, FRAMES), coning=_choice("coning", coning, CONING),
@@ -266,6 +267,8 @@ class Navigator:
 
     def step(self, dt: float, theta_b: Any, dv_b: Any, alt_ref: Optional[float] = None) -> None:
         """One update interval: ``theta_b``, ``dv_b`` of shape (3,) or (subsamples, 3)."""
+        if alt_ref is not None:
+            self._require_altimeter_loop("alt_ref")
         th = as_array("theta_b", theta_b, (3,)).reshape(-1)
         dv = as_array("dv_b", dv_b, (3,)).reshape(-1)
         if th.shape[0] != 3 * self._m or dv.shape != th.shape:
@@ -285,9 +288,17 @@ class Navigator:
         """Runs a chunk of a record; returns only this chunk's rows (no initial row). Successive
         chunks decimate exactly like one :func:`integrate` call (the step count is global)."""
         names = _outputs(outputs)
+        if altimeter is not None:
+            self._require_altimeter_loop("altimeter")
         d, th, dv, alt_ref = _records(dt, theta_b, dv_b, altimeter, self._m)
         res = self._nav.run(d, th, dv, altimeter=alt_ref, output_every=_positive_int("output_every", output_every), extras=bool(names))
         return StrapdownResult._from_dict(res, names)
+
+    def _require_altimeter_loop(self, arg: str) -> None:
+        # Readings given to a navigator without the loop used to be dropped without a word.
+        if self.altimeter_tau is None:
+            raise ValueError(f"`{arg}` was given, but this Navigator was built without `altimeter_tau`, so its vertical channel "
+                             "is free and would ignore the readings; build it with altimeter_tau=<time constant, s> to damp it")
 
     def state(self, outputs: Union[str, Iterable[str], None] = ()) -> StrapdownResult:
         """The current state as a one-row result (with the last step's extra outputs)."""

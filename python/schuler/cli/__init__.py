@@ -16,13 +16,16 @@ from schuler.cli._common import fail
 
 
 class _Group(click.Group):
-    """A click group whose commands' bad-input failures (``ValueError``, ``OSError``) become
-    one-line CLI errors (exit code 2) instead of tracebacks; other exceptions are bugs and keep
-    their traceback."""
+    """A click group whose commands' failures become one line ``Error: ...`` with exit code 2:
+    click's usage errors without the usage block, and bad input (``ValueError``, ``OSError``)
+    from the library instead of a traceback. Other exceptions are bugs and keep their
+    traceback."""
 
     def invoke(self, ctx: click.Context) -> Any:
         try:
             return super().invoke(ctx)
+        except click.UsageError as exc:
+            raise fail(exc.format_message()) from None
         except (click.ClickException, click.exceptions.Exit, click.Abort):
             raise
         except (ValueError, OSError) as exc:

@@ -7,7 +7,7 @@ from pathlib import Path
 import click
 
 from schuler.cli import main
-from schuler.cli._common import CliError, FiniteFloat, check_output_path, fail, print_written
+from schuler.cli._common import check_output_path
 
 
 @main.command()
@@ -21,4 +21,6 @@ def demo(out_path: Path, quick: bool, no_report: bool) -> None:
     (CEP rates, seed §3.8), the Allan deviation of a simulated IMU, and an HTML report."""
     from schuler.demo import DemoConfig, run_demo
 
+    if not no_report:
+        check_output_path(out_path, suffixes=(".html", ".htm"))  # before the run, not after it
     run_demo(out=None if no_report else out_path, config=DemoConfig.quick() if quick else DemoConfig.full())

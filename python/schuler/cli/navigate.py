@@ -10,7 +10,8 @@ from typing import Any
 import click
 
 from schuler.cli import main
-from schuler.cli._common import CliError, FiniteFloat, check_output_path, fail, print_written
+from schuler.cli._common import FiniteFloat, check_output_path, fail
+from schuler.earth.validity import ALT_MAX, ALT_MIN, LON_MAX_DEG, LON_MIN_DEG, check_alt, check_lat_deg, check_lon_deg, wrap_lon_deg
 
 
 _CONING = ("none", "one_previous", "two_sample", "three_sample", "four_sample", "exact")
@@ -23,15 +24,15 @@ _CONING = ("none", "one_previous", "two_sample", "three_sample", "four_sample", 
 @click.option("--init", "init_file", type=click.Path(exists=True, dir_okay=False, path_type=Path),
               help="TOML with the initial state: lat_deg, lon_deg (deg), alt (m), v_n, v_e, v_d (m/s), roll_deg, pitch_deg, yaw_deg (deg). Flags override it.")
 @click.option("--init-from-truth", is_flag=True, help="Take the initial state from the log's truth columns (lat, lon, alt, v_n, v_e, v_d, roll, pitch, yaw) on data row 1.")
-@click.option("--init-lat-deg", type=float, help="Initial geodetic latitude, degrees north (-90..90).")
-@click.option("--init-lon-deg", type=float, help="Initial longitude, degrees east.")
-@click.option("--init-alt", "init_alt_m", type=float, help="Initial height above the WGS84 ellipsoid, m.")
-@click.option("--init-v-n", "init_v_n_mps", type=float, help="Initial north velocity, m/s [default: 0].")
-@click.option("--init-v-e", "init_v_e_mps", type=float, help="Initial east velocity, m/s [default: 0].")
-@click.option("--init-v-d", "init_v_d_mps", type=float, help="Initial down velocity, m/s [default: 0].")
-@click.option("--init-roll-deg", type=float, help="Initial roll (Z-Y-X Euler), degrees [default: 0].")
-@click.option("--init-pitch-deg", type=float, help="Initial pitch (Z-Y-X Euler), degrees [default: 0].")
-@click.option("--init-yaw-deg", type=float, help="Initial yaw / heading (Z-Y-X Euler), degrees from north [default: 0].")
+@click.option("--init-lat-deg", type=FiniteFloat(-90.0, 90.0, "deg"), help="Initial geodetic latitude, degrees north (-90..90).")
+@click.option("--init-lon-deg", type=FiniteFloat(LON_MIN_DEG, LON_MAX_DEG, "deg"), help=f"Initial longitude, degrees east ({LON_MIN_DEG:g}..{LON_MAX_DEG:g}).")
+@click.option("--init-alt", "init_alt_m", type=FiniteFloat(ALT_MIN, ALT_MAX, "m"), help=f"Initial height above the WGS84 ellipsoid, m. Valid {ALT_MIN:g}..{ALT_MAX:g} m.")
+@click.option("--init-v-n", "init_v_n_mps", type=FiniteFloat(), help="Initial north velocity, m/s [default: 0].")
+@click.option("--init-v-e", "init_v_e_mps", type=FiniteFloat(), help="Initial east velocity, m/s [default: 0].")
+@click.option("--init-v-d", "init_v_d_mps", type=FiniteFloat(), help="Initial down velocity, m/s [default: 0].")
+@click.option("--init-roll-deg", type=FiniteFloat(), help="Initial roll (Z-Y-X Euler), degrees [default: 0].")
+@click.option("--init-pitch-deg", type=FiniteFloat(), help="Initial pitch (Z-Y-X Euler), degrees [default: 0].")
+@click.option("--init-yaw-deg", type=FiniteFloat(), help="Initial yaw / heading (Z-Y-X Euler), degrees from north [default: 0].")
 @click.option("--frame", type=click.Choice(["ned", "wander", "ecef", "eci"]), default="ned", show_default=True, help="Mechanization frame.")
 @click.option("--coning", type=click.Choice(_CONING), default="two_sample", show_default=True,
               help="Coning/sculling algorithm (three/four_sample need --subsamples 3/4).")
@@ -45,12 +46,14 @@ _CONING = ("none", "one_previous", "two_sample", "three_sample", "four_sample", 
 @click.option("--allow-gaps", is_flag=True, help="Accept time steps longer than 1.5 x the nominal interval.")
 @click.option("--output-every", type=click.IntRange(min=1), default=1, show_default=True, help="Write every N-th interval (decimation).")
 @click.option("--no-quaternion", is_flag=True, help="Leave out the q0..q3 columns.")
+@click.option("--keep-partial", is_flag=True,
+              help="If navigation fails or is interrupted, keep the rows computed so far as NAME.partial.SUFFIX (a previous --out file is always kept).")
 @click.option("--chunk-rows", type=click.IntRange(min=2), default=65_536, show_default=True, help="Rows read and integrated per chunk.")
 def navigate(imu_file: Path, out_path: Path, init_file: Path | None, init_from_truth: bool, init_lat_deg: float | None,
              init_lon_deg: float | None, init_alt_m: float | None, init_v_n_mps: float | None, init_v_e_mps: float | None,
              init_v_d_mps: float | None, init_roll_deg: float | None, init_pitch_deg: float | None, init_yaw_deg: float | None,
              frame: str, coning: str, subsamples: int, source: str | None, altimeter_tau_s: float, no_alt_aiding: bool,
-             allow_gaps: bool, output_every: int, no_quaternion: bool, chunk_rows: int) -> None:
+             allow_gaps: bool, output_every: int, no_quaternion: bool, keep_partial: bool, chunk_rows: int) -> None:
     """Integrate the IMU log IMU_FILE (CSV or Parquet: t in s, increments dtheta_* rad / dv_* m/s
     or rates w_* rad/s / f_* m/s^2, body axes forward-right-down; see docs/file_formats.md) from
     an initial state and write the navigation solution to --out."""
@@ -67,33 +70,42 @@ def navigate(imu_file: Path, out_path: Path, init_file: Path | None, init_from_t
     try:
         values = load_initial_state(init_file) if init_file is not None else {}
     except (ValueError, OSError) as exc:
-        raise click.BadParameter(str(exc), param_hint="--init") from None
+        raise fail(exc, param="--init") from None
+    # Where each value came from, so an error blames what the user actually gave.
+    origin = {k: f"--init {init_file} key {k!r}" for k in values}
+    origin.update({k: f"--init-{k.replace('_', '-')}" for k, v in given.items() if v is not None})
     values.update({k: v for k, v in given.items() if v is not None})
     if init_from_truth:
         if values:
-            raise click.UsageError("--init-from-truth excludes --init and the --init-* flags")
+            raise fail(f"--init-from-truth excludes {', '.join(sorted(set(origin.values())))}")
     else:
         missing = [f"--init-{k.replace('_', '-')}" for k in ("lat_deg", "lon_deg", "alt") if k not in values]
         if missing:
-            raise click.UsageError(f"the initial position is incomplete: give {', '.join(missing)} (or --init FILE, or --init-from-truth)")
-        if not -90.0 <= values["lat_deg"] <= 90.0:
-            raise click.BadParameter(f"must lie in [-90, 90] degrees, got {values['lat_deg']}", param_hint="--init-lat-deg")
+            raise fail(f"the initial position is incomplete: give {', '.join(missing)} (or --init FILE, or --init-from-truth)")
+        try:
+            check_lat_deg(values["lat_deg"], name="lat_deg")
+            check_lon_deg(values["lon_deg"], name="lon_deg")
+            check_alt(values["alt"], name="alt")
+        except ValueError as exc:
+            key = next(k for k in ("lat_deg", "lon_deg", "alt") if f"`{k}`" in str(exc))
+            raise fail(str(exc).replace(f"`{key}` ", "", 1), param=origin[key]) from None
         try:
             init = InitialState(
-                lat=math.radians(values["lat_deg"]), lon=math.radians(values["lon_deg"]), alt=values["alt"],
+                lat=math.radians(values["lat_deg"]), lon=math.radians(wrap_lon_deg(values["lon_deg"])), alt=values["alt"],
                 v_n=(values.get("v_n", 0.0), values.get("v_e", 0.0), values.get("v_d", 0.0)),
                 roll=math.radians(values.get("roll_deg", 0.0)), pitch=math.radians(values.get("pitch_deg", 0.0)),
                 yaw=math.radians(values.get("yaw_deg", 0.0)),
             )  # fmt: skip
         except ValueError as exc:
             raise fail(exc) from None
+    check_output_path(out_path, suffixes=(".csv", ".parquet", ".pq"))
     console = Console(stderr=True)
     try:
         with progress_bar(imu_file, console) as update:
             summary = navigate_log(
                 imu_file, out_path, init=init, init_from_truth=init_from_truth, frame=frame, coning=coning,
                 subsamples=subsamples, source=source, use_alt_aiding=not no_alt_aiding, altimeter_tau=altimeter_tau_s,  # type: ignore[arg-type]
-                allow_gaps=allow_gaps, output_every=output_every, quaternion=not no_quaternion, chunk_rows=chunk_rows,
+                allow_gaps=allow_gaps, output_every=output_every, quaternion=not no_quaternion, chunk_rows=chunk_rows, keep_partial=keep_partial,
                 progress=update,
             )  # fmt: skip
     except (ImuLogError, ValueError) as exc:

@@ -9,4 +9,7 @@ from schuler.earth.geoid import __all__ as _geoid_all
 from schuler.earth.gravity import *  # noqa: F403
 from schuler.earth.gravity import __all__ as _gravity_all
 
-__all__ = [*_geodesy_all, *_gravity_all, *_geoid_all]
+from schuler.earth.validity import *  # noqa: F403
+from schuler.earth.validity import __all__ as _validity_all
+
+__all__ = [*_geodesy_all, *_gravity_all, *_geoid_all, *_validity_all]

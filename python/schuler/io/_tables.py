@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -114,8 +115,17 @@ def parquet_units(schema: pa.Schema) -> dict[str, str]:
 
 class TableWriter:
     """Streams column chunks to CSV or Parquet (format by suffix), all columns float64 unless a
-    dtype is given. CSV: ``#`` comment lines, a ``# units:`` line, the header, then rows.
-    Parquet: units in the schema metadata ``units`` (JSON) and in each field's ``unit``."""
+    dtype is given. CSV: ``#`` comment lines, ``# key: value`` metadata lines, a ``# units:``
+    line, the header, then rows. Parquet: units in the schema metadata ``units`` (JSON) and in
+    each field's ``unit``, and the metadata as schema metadata.
+
+    Nothing is destroyed on failure: rows go to a hidden temporary file beside ``path``, which
+    replaces ``path`` only when :meth:`close` is reached without an error. Leaving the ``with``
+    block by an exception (or calling :meth:`abort`) deletes the temporary file and keeps any
+    previous ``path``; with ``keep_partial=True`` the rows written so far are kept as
+    ``NAME.partial.SUFFIX`` instead (:attr:`partial_path`). Every file records the provenance
+    of :func:`schuler._provenance.provenance` (version, UTC time, command line) in its metadata.
+    """
 
     def __init__(
         self,
@@ -127,32 +137,38 @@ class TableWriter:
         metadata: Mapping[str, str] | None = None,
         dtypes: Mapping[str, Any] | None = None,
         arg: str = "path",
+        keep_partial: bool = False,
     ) -> None:
+        from schuler._provenance import provenance
+
         self.path = Path(path)
         self.format = file_format(self.path, arg)
         self.columns = tuple(columns)
         if len(set(self.columns)) != len(self.columns):
             raise ValueError(f"duplicate column names in {self.columns}")
+        self.keep_partial = bool(keep_partial)
+        self.partial_path: Path | None = None
         dtypes = dict(dtypes or {})
         self._types = {c: pa.from_numpy_dtype(np.dtype(dtypes.get(c, np.float64))) for c in self.columns}
         fields = []
         for c in self.columns:
             u = units.get(c)
             fields.append(pa.field(c, self._types[c], metadata={"unit": u} if u is not None else None))
-        meta = {PARQUET_UNITS_KEY: json.dumps({c: units[c] for c in self.columns if c in units})}
-        for k, v in (metadata or {}).items():
-            meta[k] = v
+        meta = {**provenance(), **(metadata or {})}
+        self.metadata = dict(meta)
+        meta = {PARQUET_UNITS_KEY: json.dumps({c: units[c] for c in self.columns if c in units}), **meta}
         self.schema = pa.schema(fields, metadata=meta)
         self.rows = 0
         self._fh: BinaryIO | None = None
         self._csv: pacsv.CSVWriter | None = None
         self._pq: pq.ParquetWriter | None = None
+        self._tmp = self.path.with_name(f".{self.path.stem}.{os.getpid()}.tmp{self.path.suffix}")
         if self.format == "csv":
-            fh = self.path.open("wb")
+            fh = self._tmp.open("wb")
             self._fh = fh
             lines = [f"# {c}" for c in comments]
-            for k, v in (metadata or {}).items():
-                lines.append(f"# {k}: {v}")
+            for k, v in self.metadata.items():
+                lines.append(f"# {k}: {' '.join(str(v).split())}")
             unit_items = [f"{c}={units[c]}" for c in self.columns if c in units]
             if unit_items:
                 lines.append(CSV_UNITS_PREFIX + " " + ", ".join(unit_items))
@@ -161,7 +177,7 @@ class TableWriter:
             self._csv = pacsv.CSVWriter(fh, pa.schema([pa.field(c, self._types[c]) for c in self.columns]),
                                         write_options=pacsv.WriteOptions(include_header=False))
         else:
-            self._pq = pq.ParquetWriter(self.path, self.schema)
+            self._pq = pq.ParquetWriter(self._tmp, self.schema)
 
     def write(self, values: Mapping[str, Any]) -> None:
         """Appends rows: ``values`` maps every column to a 1-D array of one common length
@@ -189,7 +205,7 @@ class TableWriter:
             self._pq.write_batch(pa.record_batch(arrays, schema=self.schema))
         self.rows += n or 0
 
-    def close(self) -> None:
+    def _close_handles(self) -> None:
         if self._csv is not None:
             self._csv.close()
             self._csv = None
@@ -200,11 +216,39 @@ class TableWriter:
             self._pq.close()
             self._pq = None
 
+    def close(self) -> None:
+        """Finishes the file and moves it to :attr:`path` (replacing a previous file)."""
+        if not self._tmp.exists() and self._fh is None and self._pq is None:
+            return  # already closed or aborted
+        self._close_handles()
+        os.replace(self._tmp, self.path)
+
+    def abort(self, *, keep_partial: bool | None = None) -> Path | None:
+        """Abandons the file: the temporary file is deleted (any previous :attr:`path` stays
+        as it was), or with ``keep_partial`` moved to ``NAME.partial.SUFFIX``, whose path is
+        returned and kept in :attr:`partial_path`."""
+        keep = self.keep_partial if keep_partial is None else keep_partial
+        try:
+            self._close_handles()
+        except (OSError, pa.ArrowException):
+            pass  # a broken file is discarded anyway
+        if not self._tmp.exists():
+            return None
+        if keep:
+            self.partial_path = self.path.with_name(f"{self.path.stem}.partial{self.path.suffix}")
+            os.replace(self._tmp, self.partial_path)
+            return self.partial_path
+        self._tmp.unlink(missing_ok=True)
+        return None
+
     def __enter__(self) -> TableWriter:
         return self
 
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None) -> None:
-        self.close()
+        if exc_type is None:
+            self.close()
+        else:
+            self.abort()
 
 
 def read_table(path: str | Path) -> tuple[dict[str, np.ndarray[Any, Any]], dict[str, str]]:

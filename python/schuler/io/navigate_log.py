@@ -8,6 +8,7 @@ Glue only: the reader (:mod:`schuler.io.imu_log`) checks and streams the log, th
 
 from __future__ import annotations
 
+import json
 import math
 import time
 import tomllib
@@ -20,7 +21,7 @@ import numpy as np
 
 from schuler._validate import FloatArray
 from schuler.attitude import quat_conjugate, quat_from_euler, quat_multiply, rotvec_from_quat
-from schuler.earth import lla_to_ned
+from schuler.earth import check_alt, lla_to_ned
 from schuler.io.imu_log import ImuChunk, ImuLogReader, Source
 from schuler.io.solution import SolutionWriter
 
@@ -50,6 +51,7 @@ class InitialState:
             raise ValueError(f"initial `v_n` must be finite, got {self.v_n}")
         if abs(self.lat) > math.pi / 2:
             raise ValueError(f"initial latitude must lie in [-90, 90] deg, got {math.degrees(self.lat)} deg")
+        check_alt(self.alt, name="initial alt")
 
     def q_nb(self) -> FloatArray:
         """``q_nb`` of the Euler angles (scalar first)."""
@@ -125,6 +127,7 @@ def navigate_log(
     quaternion: bool = True,
     chunk_rows: int = 65_536,
     progress: Callable[[float, int], None] | None = None,
+    keep_partial: bool = False,
 ) -> NavigationSummary:
     """Navigates the log at ``imu_path`` and writes the solution to ``out_path``.
 
@@ -133,8 +136,11 @@ def navigate_log(
     initial state, or ``init_from_truth`` takes it from the truth columns of data row 1.
     With an ``alt_aiding`` column (and ``use_alt_aiding``) the vertical channel is damped by the
     third-order altimeter loop of time constant ``altimeter_tau`` (s); otherwise it is free.
-    ``progress(t, intervals_done)`` is called after each chunk. On any error the partial
-    solution file is removed. Raises
+    ``progress(t, intervals_done)`` is called after each chunk. The solution is written to a
+    temporary file and moved to ``out_path`` only when the whole log navigated: on any error
+    (or an interrupt) a previous ``out_path`` is kept untouched, and the rows computed so far
+    are deleted or, with ``keep_partial``, kept as ``NAME.partial.SUFFIX`` (the error message
+    says where). Raises
     :class:`~schuler.io.ImuLogError` for a defective log (naming the row) and ``ValueError``
     for bad options.
     """
@@ -164,11 +170,21 @@ def navigate_log(
         f"schuler navigate {reader.path.name}: frame={frame}, coning={coning}, subsamples={subsamples}, "
         f"source={reader.source}, vertical={'altimeter tau=' + repr(altimeter_tau) + ' s' if aided else 'free'}, output_every={output_every}",
     )
+    metadata = {
+        "schuler.navigate.options": json.dumps({"frame": frame, "coning": coning, "subsamples": subsamples, "source": reader.source,
+                                                "vertical": "altimeter" if aided else "free", "altimeter_tau": altimeter_tau if aided else None,
+                                                "output_every": output_every, "allow_gaps": allow_gaps, "imu_log": str(reader.path)}),
+        "schuler.navigate.init": json.dumps({"t": epoch["t"], "lat_deg": math.degrees(init.lat), "lon_deg": math.degrees(init.lon),
+                                             "alt": init.alt, "v_n": list(init.v_n), "roll_deg": math.degrees(init.roll),
+                                             "pitch_deg": math.degrees(init.pitch), "yaw_deg": math.degrees(init.yaw),
+                                             "from_truth": bool(init_from_truth)}),
+    }  # fmt: skip
     truth_ok = all(c in reader.truth_columns for c in ("lat", "lon", "alt"))
     max_h = 0.0
     last_chunk: ImuChunk | None = None
+    writer = SolutionWriter(out_path, quaternion=quaternion, comments=comments, metadata=metadata, keep_partial=keep_partial)
     try:
-        with SolutionWriter(out_path, quaternion=quaternion, comments=comments) as writer:
+        with writer:
             first = nav.state()
             writer.write(t=[epoch["t"]], lat=first.lat, lon=first.lon, alt=first.alt, v_n=first.v_n, q_nb=first.q_nb,
                          roll=first.roll, pitch=first.pitch, yaw=first.yaw)
@@ -200,9 +216,10 @@ def navigate_log(
                 if progress is not None:
                     progress(summary.t_end, summary.intervals)
             summary.rows_written = writer.rows
-    except BaseException:
-        # A defect found mid-file: leave no partial solution that could pass for a whole one.
-        Path(out_path).unlink(missing_ok=True)
+    except (ValueError, OSError) as exc:
+        # The writer kept any previous file; say so, and where the partial rows went if kept.
+        kept = f"; the rows computed so far are in {writer.partial_path}" if writer.partial_path else ""
+        exc.args = (f"{exc} (no solution written to {out_path}{kept})",)
         raise
     fin = nav.state()
     summary.final = {

@@ -31,6 +31,10 @@ SOLUTION_UNITS = {"t": "s", "lat_deg": "deg", "lon_deg": "deg", "alt": "m", "v_n
 class SolutionWriter:
     """Streams solution rows to ``path`` (``.csv`` or ``.parquet``).
 
+    Written to a temporary file beside ``path`` and moved into place on success; on an error
+    any previous ``path`` is kept (``keep_partial=True`` keeps the rows written so far as
+    ``NAME.partial.SUFFIX``).
+
     Parameters
     ----------
     path : str or Path
@@ -42,10 +46,11 @@ class SolutionWriter:
     """
 
     def __init__(self, path: str | Path, *, quaternion: bool = True, comments: tuple[str, ...] = (),
-                 metadata: Mapping[str, str] | None = None) -> None:
+                 metadata: Mapping[str, str] | None = None, keep_partial: bool = False) -> None:
         self.quaternion = bool(quaternion)
         cols = SOLUTION_COLUMNS + (QUATERNION_COLUMNS if self.quaternion else ())
-        self._w = TableWriter(path, cols, units=SOLUTION_UNITS, comments=comments, metadata=metadata, arg="out")
+        self._w = TableWriter(path, cols, units=SOLUTION_UNITS, comments=comments, metadata=metadata, arg="out",
+                              keep_partial=keep_partial)
         self.path = self._w.path
 
     @property
@@ -82,14 +87,24 @@ class SolutionWriter:
             cols.update({c: q[:, i] for i, c in enumerate(QUATERNION_COLUMNS)})
         self._w.write(cols)
 
+    @property
+    def partial_path(self) -> Path | None:
+        """Where the rows written before a failure were kept (``keep_partial=True``), else None."""
+        return self._w.partial_path
+
     def close(self) -> None:
+        """Finishes the file and moves it into place (see :class:`schuler.io._tables.TableWriter`)."""
         self._w.close()
+
+    def abort(self) -> Path | None:
+        """Abandons the file, keeping any previous one (or the partial rows, on request)."""
+        return self._w.abort()
 
     def __enter__(self) -> SolutionWriter:
         return self
 
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None) -> None:
-        self.close()
+        self._w.__exit__(exc_type, exc, tb)
 
 
 def write_solution(path: str | Path, *, t: Any, lat: Any, lon: Any, alt: Any, v_n: Any, q_nb: Any,
