@@ -204,8 +204,11 @@ def test_valid_toml_and_writers(tmp_path: Path) -> None:
     csv = tj.write_scenario(p, tmp_path / "out.csv")
     pq = tj.write_scenario(p, tmp_path / "out.parquet")
     d = sc.generate()
-    table = np.genfromtxt(csv, delimiter=",", names=True, skip_header=1)
-    assert table.shape == (101,)
+    from schuler.io._tables import read_table
+
+    table, units = read_table(csv)
+    assert table["t"].shape == (101,)
+    assert units["theta_x"] == "rad" and units["f_z"] == "m/s^2" and units["dv1_z"] == "m/s"
     np.testing.assert_array_equal(table["theta_x"][1:], d.theta_b[:, 0])
     np.testing.assert_array_equal(table["dv1_z"][1:], d.dv_sub[:, 1, 2])
     assert table["theta_x"][0] == 0.0

@@ -20,8 +20,7 @@ See ``docs/trajectory.md`` for the derivations and the scenario TOML format.
 from __future__ import annotations
 
 import math
-import tomllib
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Annotated, Literal
@@ -29,9 +28,11 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from schuler import _core
 from numpy.typing import ArrayLike
 
+import schuler.earth
+from schuler import _core
+from schuler._config import ConfigError, config_error, read_toml, validate
 from schuler._validate import FloatArray, as_array
 
 __all__ = [
@@ -54,6 +55,9 @@ __all__ = [
     "from_toml",
     "load_scenario",
     "generate",
+    "generate_rows",
+    "sample_count",
+    "columns_of_rows",
     "state",
     "write_scenario",
     "SCENARIO_DIR",
@@ -61,6 +65,16 @@ __all__ = [
 
 #: Example scenario files shipped with the package.
 SCENARIO_DIR = Path(__file__).parent / "scenarios"
+
+#: Height range accepted in scenario files, m above the WGS84 ellipsoid (``schuler.earth``'s
+#: ``ALT_MIN``/``ALT_MAX`` where defined).
+ALT_MIN: float = float(getattr(schuler.earth, "ALT_MIN", -20_000.0))
+ALT_MAX: float = float(getattr(schuler.earth, "ALT_MAX", 1_000_000.0))
+
+#: Rows per chunk when streaming a record to a file.
+CHUNK_ROWS = 131_072
+#: Relative tolerance on ``duration * rate_hz`` being a whole number of samples.
+WHOLE_SAMPLES_RTOL = 1e-9
 
 _EULER_AXES = {"roll": 0, "pitch": 1, "yaw": 2}
 _NED_AXES = {"north": 0, "east": 1, "down": 2}
@@ -365,18 +379,33 @@ class ImuData:
         raise ValueError(f"`out_path` must end in .csv or .parquet, got {p.name!r}")
 
 
-def _sample_count(rate_hz: float, duration: float) -> int:
-    rate_hz = _finite("rate_hz", rate_hz)
-    duration = _finite("duration", duration)
+def sample_count(rate_hz: float, duration: float, *, names: tuple[str, str] = ("rate_hz", "duration"), where: str = "") -> int:
+    """Number of sample intervals ``n = duration · rate_hz``, refusing a duration that is not a
+    whole number of intervals (within ``WHOLE_SAMPLES_RTOL``) instead of shortening it: the
+    message gives the two nearest valid durations. ``names`` are the argument/key names and
+    ``where`` (e.g. ``"traj.toml: [output]"``) prefixes the message."""
+    rate_name, dur_name = names
+    pre = f"{where} " if where else ""
+    rate_hz = _finite(rate_name, rate_hz)
+    duration = _finite(dur_name, duration)
     if rate_hz <= 0:
-        raise ValueError(f"`rate_hz` must be > 0 Hz, got {rate_hz}")
+        raise ValueError(f"{pre}`{rate_name}` must be > 0 Hz, got {rate_hz}")
     if duration < 0:
-        raise ValueError(f"`duration` must be >= 0 s, got {duration}")
+        raise ValueError(f"{pre}`{dur_name}` must be >= 0 s, got {duration}")
     x = duration * rate_hz
     n = round(x)
-    if abs(n - x) > 1e-9 * max(1.0, x):
-        raise ValueError(f"`duration` ({duration} s) must be a whole number of sample intervals 1/rate_hz ({1 / rate_hz} s)")
+    if abs(n - x) > WHOLE_SAMPLES_RTOL * max(1.0, x):
+        lo, hi = math.floor(x), math.ceil(x)
+        near = " or ".join(f"{k / rate_hz:.12g} s ({k} samples)" for k in (lo, hi) if k > 0)
+        raise ValueError(
+            f"{pre}`{dur_name}` = {duration!r} s is not a whole number of sample intervals "
+            f"1/{rate_name} = {1 / rate_hz:.12g} s ({x:.6f} samples); use {near}"
+        )
     return int(n)
+
+
+def _sample_count(rate_hz: float, duration: float) -> int:
+    return sample_count(rate_hz, duration)
 
 
 def generate(
@@ -440,6 +469,71 @@ def generate(
     )
 
 
+def _column_units(k: int) -> dict[str, str]:
+    units = {"t": "s", "lat": "rad", "lon": "rad", "alt": "m", "v_n": "m/s", "v_e": "m/s", "v_d": "m/s",
+             "q0": "1", "q1": "1", "q2": "1", "q3": "1", "roll": "rad", "pitch": "rad", "yaw": "rad"}
+    for a in "xyz":
+        units.update({f"theta_{a}": "rad", f"dv_{a}": "m/s", f"w_{a}": "rad/s", f"f_{a}": "m/s^2"})
+        if k > 1:
+            for j in range(k):
+                units.update({f"theta{j}_{a}": "rad", f"dv{j}_{a}": "m/s"})
+    return units
+
+
+def columns_of_rows(d: dict[str, FloatArray], subsamples: int) -> dict[str, FloatArray]:
+    """The file columns (those of :meth:`ImuData.columns`, in its order) of one chunk of rows
+    from ``_core._TrajectoryStream.next_rows``."""
+    k = int(subsamples)
+    cols: dict[str, FloatArray] = {"t": d["t"], "lat": d["lat"], "lon": d["lon"], "alt": d["alt"]}
+    for i, a in enumerate("ned"):
+        cols[f"v_{a}"] = d["v_n"][:, i]
+    for i in range(4):
+        cols[f"q{i}"] = d["q_nb"][:, i]
+    e = d["euler"]
+    cols.update(roll=e[:, 0], pitch=e[:, 1], yaw=e[:, 2])
+    for name, key in (("theta", "theta_b"), ("dv", "dv_b"), ("w", "w_ib_b"), ("f", "f_ib_b")):
+        for i, a in enumerate("xyz"):
+            cols[f"{name}_{a}"] = d[key][:, i]
+    if k > 1:
+        m = d["t"].shape[0]
+        for name, key in (("theta", "theta_sub"), ("dv", "dv_sub")):
+            sub = d[key].reshape(m, k, 3)
+            for j in range(k):
+                for i, a in enumerate("xyz"):
+                    cols[f"{name}{j}_{a}"] = sub[:, j, i]
+    return cols
+
+
+def generate_rows(
+    traj: Trajectory,
+    *,
+    rate_hz: float,
+    duration: float,
+    subsamples: int = 1,
+    chunk_rows: int = CHUNK_ROWS,
+    nodes: int = 8,
+    max_step: float | None = None,
+    earth_rate: float | None = None,
+) -> Iterator[dict[str, FloatArray]]:
+    """:func:`generate` streamed: yields the file columns of :meth:`ImuData.columns` in chunks
+    of at most ``chunk_rows`` rows (n + 1 rows in all, row 0 the start with zero increments),
+    so a record of any length is produced in bounded memory. The core generator carries its
+    integration state across chunks: the concatenated chunks equal ``generate(...).columns()``
+    bit for bit, whatever ``chunk_rows``."""
+    n = _sample_count(rate_hz, duration)
+    if not isinstance(subsamples, (int, np.integer)) or subsamples < 1:
+        raise ValueError(f"`subsamples` must be an integer >= 1, got {subsamples!r}")
+    if not isinstance(chunk_rows, (int, np.integer)) or chunk_rows < 1:
+        raise ValueError(f"`chunk_rows` must be an integer >= 1, got {chunk_rows!r}")
+    start, seg, osc = traj._arrays()
+    stream = _core._TrajectoryStream(start, seg, osc, 1.0 / rate_hz, int(subsamples), int(nodes), max_step, earth_rate)
+    left = n + 1
+    while left > 0:
+        m = min(int(chunk_rows), left)
+        yield columns_of_rows(stream.next_rows(m), int(subsamples))
+        left -= m
+
+
 def polar_circling(
     *,
     rate_hz: float,
@@ -497,7 +591,7 @@ class StartModel(BaseModel):
 
     lat_deg: Annotated[float, Field(ge=-89.99, le=89.99, allow_inf_nan=False)]
     lon_deg: Annotated[float, Field(ge=-360.0, le=360.0, allow_inf_nan=False)] = 0.0
-    alt: Annotated[float, Field(ge=-1000.0, le=100_000.0, allow_inf_nan=False)] = 0.0
+    alt: Annotated[float, Field(ge=ALT_MIN, le=ALT_MAX, allow_inf_nan=False)] = 0.0
     speed: Annotated[float, Field(ge=0.0, le=10_000.0, allow_inf_nan=False)] = 0.0
     heading_deg: Annotated[float, Field(ge=-360.0, le=360.0, allow_inf_nan=False)] = 0.0
     flight_path_deg: Annotated[float, Field(gt=-90.0, lt=90.0, allow_inf_nan=False)] = 0.0
@@ -590,8 +684,21 @@ class Scenario:
     duration: float
     subsamples: int
 
+    #: The file the scenario was read from (for messages), if any.
+    path: Path | None = None
+
+    @property
+    def n(self) -> int:
+        """Number of sample intervals (rows - 1)."""
+        return _sample_count(self.rate_hz, self.duration)
+
     def generate(self) -> ImuData:
+        """The whole record in memory."""
         return generate(self.trajectory, rate_hz=self.rate_hz, duration=self.duration, subsamples=self.subsamples)
+
+    def rows(self, chunk_rows: int = CHUNK_ROWS) -> Iterator[dict[str, FloatArray]]:
+        """The record as file-column chunks (:func:`generate_rows`), in bounded memory."""
+        return generate_rows(self.trajectory, rate_hz=self.rate_hz, duration=self.duration, subsamples=self.subsamples, chunk_rows=chunk_rows)
 
 
 def _scenario_from_model(m: ScenarioModel) -> Scenario:
@@ -610,7 +717,7 @@ def _scenario_from_model(m: ScenarioModel) -> Scenario:
     segs: list[Segment] = []
     if m.figure8 is not None:
         if s.speed <= 0:
-            raise ValueError("`start.speed` must be > 0 m/s for a [figure8]")
+            raise ValueError(f"[start] speed: must be > 0 m/s for a [figure8], got {s.speed!r}")
         f8 = figure8(lat=start.lat, speed=s.speed, turn_rate=math.radians(m.figure8.turn_rate_dps), transition=m.figure8.transition, laps=m.figure8.laps)
         segs.extend(f8.segments)
     segs.extend(Segment(g.duration, g.transition, g.accel, math.radians(g.turn_rate_dps), math.radians(g.flight_path_deg)) for g in m.segment)
@@ -631,12 +738,20 @@ def load_scenario(path: str | Path) -> Scenario:
     """Reads and validates a scenario TOML (``[start]``, optional ``[figure8]``,
     ``[[segment]]``, ``[[oscillation]]``, ``[output]``; see ``docs/trajectory.md``).
 
-    Raises ``ValueError`` (pydantic's ``ValidationError``) naming the offending key, e.g.
-    ``segment.1.transition``, for unknown keys and out-of-range values."""
+    Raises :class:`schuler._config.ConfigError` (a ``ValueError``) in one line naming the file
+    and the key, e.g. ``traj.toml: [[segment]] #2 transition: must be >= 0, got -1.0``, for
+    unknown or missing keys, wrong types, out-of-range values and a duration that is not a
+    whole number of sample intervals."""
     p = Path(path)
-    with p.open("rb") as fh:
-        data = tomllib.load(fh)
-    return _scenario_from_model(ScenarioModel.model_validate(data))
+    m = validate(ScenarioModel, read_toml(p), path=p)
+    try:
+        sc = _scenario_from_model(m)
+    except ConfigError:
+        raise
+    except ValueError as exc:
+        raise config_error(p, "", str(exc)) from None
+    sample_count(sc.rate_hz, sc.duration, names=("rate_hz", "duration"), where=f"{p}: [output]")
+    return replace(sc, path=p)
 
 
 def from_toml(path: str | Path) -> Trajectory:
@@ -644,10 +759,38 @@ def from_toml(path: str | Path) -> Trajectory:
     return load_scenario(path).trajectory
 
 
-def write_scenario(scenario_path: str | Path, out_path: str | Path) -> Path:
-    """Generates the scenario at ``scenario_path`` and writes truth and ideal IMU to
-    ``out_path`` (``.csv`` or ``.parquet``); for ``schuler trajectory SCENARIO.toml --out``."""
+def write_scenario(
+    scenario_path: str | Path,
+    out_path: str | Path,
+    *,
+    chunk_rows: int = CHUNK_ROWS,
+    progress: Callable[[int, int], None] | None = None,
+) -> Path:
+    """Generates the scenario at ``scenario_path`` and streams truth and ideal IMU to
+    ``out_path`` (``.csv`` or ``.parquet``, the columns of :meth:`ImuData.columns` with their
+    units) in chunks of ``chunk_rows`` rows, so memory stays bounded whatever the duration;
+    ``progress(rows_done, rows_total)`` is called after each chunk. For
+    ``schuler trajectory SCENARIO.toml --out``."""
+    from schuler.io._tables import TableWriter, file_format
+
     out = Path(out_path)
-    if out.suffix.lower() not in (".csv", ".parquet", ".pq"):
-        raise ValueError(f"`out_path` must end in .csv or .parquet, got {out.name!r}")
-    return load_scenario(scenario_path).generate().write(out)
+    file_format(out, "out_path")
+    sc = load_scenario(scenario_path)
+    total = sc.n + 1
+    k = sc.subsamples
+    units = _column_units(k)
+    meta = {"schuler.dt": repr(1.0 / sc.rate_hz), "schuler.subsamples": str(k), "schuler.scenario": Path(scenario_path).name}
+    writer: TableWriter | None = None
+    done = 0
+    try:
+        for cols in sc.rows(chunk_rows):
+            if writer is None:
+                writer = TableWriter(out, list(cols), units=units, metadata=meta, arg="out_path")
+            writer.write(cols)
+            done += len(cols["t"])
+            if progress is not None:
+                progress(done, total)
+    finally:
+        if writer is not None:
+            writer.close()
+    return out

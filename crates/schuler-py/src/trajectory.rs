@@ -9,7 +9,7 @@ use pyo3::types::PyDict;
 use schuler::earth::normal_gravity::NormalGravity;
 use schuler::earth::Ellipsoid;
 use schuler::trajectory::scenarios::figure8_segments;
-use schuler::trajectory::{generate_with, EcefTrajectory, GenOptions, ImuRecord, Oscillation, Segment, Start, Trajectory};
+use schuler::trajectory::{generate_with, EcefTrajectory, GenOptions, Generator, ImuRecord, Oscillation, RowChunk, Segment, Start, Trajectory};
 
 use crate::convert::{rows_to_py, slice1, slice2, to_py_err, vec_to_py};
 
@@ -176,7 +176,85 @@ fn trajectory_polar_circling<'py>(
     Ok(d)
 }
 
+/// Streaming generator (core `Generator::next_rows`): each `next_rows(m)` call returns the
+/// next `m` file rows of one record (row 0 the start with zero increments), continuing the
+/// integration exactly, so chunks concatenate to the one-call record.
+#[pyclass(name = "_TrajectoryStream", module = "schuler._core")]
+struct PyTrajectoryStream {
+    inner: Generator<'static>,
+    buf: RowChunk,
+}
+
+#[pymethods]
+impl PyTrajectoryStream {
+    #[new]
+    #[pyo3(signature = (start, segments, oscillations, dt, subsamples=1, nodes=8, max_step=None, earth_rate=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        start: PyReadonlyArray1<'_, f64>,
+        segments: PyReadonlyArray2<'_, f64>,
+        oscillations: PyReadonlyArray2<'_, f64>,
+        dt: f64,
+        subsamples: usize,
+        nodes: usize,
+        max_step: Option<f64>,
+        earth_rate: Option<f64>,
+    ) -> PyResult<Self> {
+        let tr = build(slice1("start", &start)?, slice2("segments", &segments, 5)?, slice2("oscillations", &oscillations, 5)?, earth_rate)?;
+        let opts = GenOptions { nodes, max_step, adaptive: nodes <= 8 };
+        Ok(PyTrajectoryStream { inner: Generator::owned(tr, dt, subsamples, opts).map_err(to_py_err)?, buf: RowChunk::default() })
+    }
+
+    /// The next `m` rows: a dict with `t`, `lat`, `lon`, `alt` (m,), `v_n`, `euler`, `w_ib_b`,
+    /// `f_ib_b`, `theta_b`, `dv_b` (m, 3), `q_nb` (m, 4), `theta_sub`, `dv_sub` (m·k, 3).
+    fn next_rows<'py>(&mut self, py: Python<'py>, m: usize) -> PyResult<Bound<'py, PyDict>> {
+        let (gen, buf) = (&mut self.inner, &mut self.buf);
+        py.detach(|| gen.next_rows(m, buf)).map_err(to_py_err)?;
+        let b = &self.buf;
+        let d = PyDict::new(py);
+        for (key, v) in [("t", &b.t), ("lat", &b.lat), ("lon", &b.lon), ("alt", &b.alt)] {
+            d.set_item(key, vec_to_py(py, v.clone()))?;
+        }
+        for (key, v, w) in [
+            ("v_n", &b.v_n, 3),
+            ("q_nb", &b.q_nb, 4),
+            ("euler", &b.euler, 3),
+            ("w_ib_b", &b.w_ib_b, 3),
+            ("f_ib_b", &b.f_ib_b, 3),
+            ("theta_b", &b.theta_b, 3),
+            ("dv_b", &b.dv_b, 3),
+            ("theta_sub", &b.theta_sub, 3),
+            ("dv_sub", &b.dv_sub, 3),
+        ] {
+            d.set_item(key, rows_to_py(py, v.clone(), w)?)?;
+        }
+        Ok(d)
+    }
+
+    /// Rows emitted so far.
+    #[getter]
+    fn rows(&self) -> u64 {
+        self.inner.rows()
+    }
+    /// Sample interval, s.
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.inner.dt()
+    }
+    /// Longest quadrature step, s.
+    #[getter]
+    fn max_step(&self) -> f64 {
+        self.inner.max_step()
+    }
+    /// Gravity magnitude used in the coordinated-turn bank angle, m/s².
+    #[getter]
+    fn g0(&self) -> f64 {
+        self.inner.trajectory().g0()
+    }
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyTrajectoryStream>()?;
     m.add_function(wrap_pyfunction!(trajectory_polar_circling, m)?)?;
     m.add_function(wrap_pyfunction!(trajectory_generate, m)?)?;
     m.add_function(wrap_pyfunction!(trajectory_figure8_segments, m)?)?;

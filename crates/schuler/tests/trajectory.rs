@@ -234,3 +234,59 @@ fn refuses_bad_input() {
     assert!(generate(&tr, 0.1, 3, 0).unwrap_err().to_string().contains("subsamples"));
     let _ = Matrix3::<f64>::identity();
 }
+
+/// Regression (issue 8, `schuler trajectory` held the whole record in memory): the row stream
+/// of [`Generator::next_rows`] cut into any chunk sizes reproduces the one-call record bit for
+/// bit (row 0 = the start with zero increments, row k = boundary k and interval k), so the
+/// integrated position continues across chunks.
+#[test]
+fn trajectory_whole_record_in_memory_row_stream_is_bit_identical_to_one_call() {
+    use schuler::trajectory::{Generator, RowChunk};
+    let tr = figure8(0.7, 0.1, 300.0, 120.0, 0.4, 0.05, 4.0, 1).unwrap();
+    let (dt, n, k) = (0.5, 157usize, 2usize); // 78.5 s: across the first segment join (about 20 s)
+    let rec = generate(&tr, dt, n, k).unwrap();
+    for chunk in [1usize, 7, 64, n + 1, 1000] {
+        let mut g = Generator::owned(tr.clone(), dt, k, GenOptions::default()).unwrap();
+        let mut all = RowChunk::default();
+        let mut buf = RowChunk::default();
+        let mut left = n + 1;
+        while left > 0 {
+            let m = chunk.min(left);
+            g.next_rows(m, &mut buf).unwrap();
+            assert_eq!(buf.len(), m);
+            for (dst, src) in [
+                (&mut all.t, &buf.t),
+                (&mut all.lat, &buf.lat),
+                (&mut all.lon, &buf.lon),
+                (&mut all.alt, &buf.alt),
+                (&mut all.v_n, &buf.v_n),
+                (&mut all.q_nb, &buf.q_nb),
+                (&mut all.euler, &buf.euler),
+                (&mut all.w_ib_b, &buf.w_ib_b),
+                (&mut all.f_ib_b, &buf.f_ib_b),
+                (&mut all.theta_b, &buf.theta_b),
+                (&mut all.dv_b, &buf.dv_b),
+                (&mut all.theta_sub, &buf.theta_sub),
+                (&mut all.dv_sub, &buf.dv_sub),
+            ] {
+                dst.extend_from_slice(src);
+            }
+            left -= m;
+        }
+        assert_eq!(g.rows(), (n + 1) as u64);
+        let pad = |v: &[f64], w: usize| [vec![0.0; w], v.to_vec()].concat();
+        assert_eq!(all.t, rec.t, "chunk {chunk}");
+        assert_eq!(all.lat, rec.lat, "chunk {chunk}");
+        assert_eq!(all.lon, rec.lon, "chunk {chunk}");
+        assert_eq!(all.alt, rec.alt, "chunk {chunk}");
+        assert_eq!(all.v_n, rec.v_n);
+        assert_eq!(all.q_nb, rec.q_nb);
+        assert_eq!(all.euler, rec.euler);
+        assert_eq!(all.w_ib_b, rec.w_ib_b);
+        assert_eq!(all.f_ib_b, rec.f_ib_b);
+        assert_eq!(all.theta_b, pad(&rec.theta_b, 3), "chunk {chunk}");
+        assert_eq!(all.dv_b, pad(&rec.dv_b, 3), "chunk {chunk}");
+        assert_eq!(all.theta_sub, pad(&rec.theta_sub, 3 * k));
+        assert_eq!(all.dv_sub, pad(&rec.dv_sub, 3 * k));
+    }
+}

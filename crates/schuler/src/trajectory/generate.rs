@@ -14,6 +14,8 @@
 //! the earth rate, transport rate and gravity alone, whose sensitivities (≤ 1e-5 /s per rad,
 //! ≤ 3e-6 /s² per m) make that error invisible at 1e-16.
 
+use std::borrow::Cow;
+
 use nalgebra::Vector3;
 
 use super::motion::{Kinematics, Trajectory};
@@ -144,11 +146,95 @@ impl ImuRecord {
     }
 }
 
-/// Streaming generator: one interval per [`Generator::advance`], no allocation per step, so a
-/// 24 h record can be produced (and consumed) chunk by chunk in bounded memory.
+/// Rows `k0..k0+m` of a generated record in *file* (row) form: row `k` holds the truth at the
+/// boundary `t_k` and the increments over `(t_{k−1}, t_k]`; row 0 (the start) holds zero
+/// increments. Every buffer has `m` rows (flat, row-major), so consecutive chunks concatenate
+/// to the rows of one [`ImuRecord`] with its zero row prepended to the increments.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RowChunk {
+    /// Boundary times, s, (m).
+    pub t: Vec<f64>,
+    /// Latitude, rad, (m).
+    pub lat: Vec<f64>,
+    /// Longitude, rad, (m).
+    pub lon: Vec<f64>,
+    /// Height, m, (m).
+    pub alt: Vec<f64>,
+    /// NED velocity, m/s, m×3.
+    pub v_n: Vec<f64>,
+    /// q_nb scalar first, m×4.
+    pub q_nb: Vec<f64>,
+    /// Euler angles [roll, pitch, yaw], rad, m×3.
+    pub euler: Vec<f64>,
+    /// Gyro rate at the boundaries, rad/s, m×3.
+    pub w_ib_b: Vec<f64>,
+    /// Specific force at the boundaries, m/s², m×3.
+    pub f_ib_b: Vec<f64>,
+    /// Gyro increments over the interval ending at the row, rad, m×3 (row 0: zeros).
+    pub theta_b: Vec<f64>,
+    /// Accelerometer increments over the interval ending at the row, m/s, m×3.
+    pub dv_b: Vec<f64>,
+    /// Sub-interval increments, rad, (m·k)×3 (row-major, row 0: zeros).
+    pub theta_sub: Vec<f64>,
+    /// Sub-interval increments, m/s, (m·k)×3.
+    pub dv_sub: Vec<f64>,
+}
+
+impl RowChunk {
+    /// Number of rows m.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// True when the chunk has no rows.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+
+    fn clear_reserve(&mut self, m: usize, k: usize) {
+        for (v, w) in [
+            (&mut self.t, 1),
+            (&mut self.lat, 1),
+            (&mut self.lon, 1),
+            (&mut self.alt, 1),
+            (&mut self.v_n, 3),
+            (&mut self.q_nb, 4),
+            (&mut self.euler, 3),
+            (&mut self.w_ib_b, 3),
+            (&mut self.f_ib_b, 3),
+            (&mut self.theta_b, 3),
+            (&mut self.dv_b, 3),
+        ] {
+            v.clear();
+            v.reserve(w * m);
+        }
+        self.theta_sub.clear();
+        self.theta_sub.resize(3 * k * m, 0.0);
+        self.dv_sub.clear();
+        self.dv_sub.resize(3 * k * m, 0.0);
+    }
+
+    fn push_truth(&mut self, s: &TruthSample) {
+        self.t.push(s.t);
+        self.lat.push(s.lat);
+        self.lon.push(s.lon);
+        self.alt.push(s.alt);
+        self.v_n.extend_from_slice(&s.v_n);
+        self.q_nb.extend_from_slice(&s.q_nb);
+        self.euler.extend_from_slice(&[s.euler.roll, s.euler.pitch, s.euler.yaw]);
+        self.w_ib_b.extend_from_slice(&s.w_ib_b);
+        self.f_ib_b.extend_from_slice(&s.f_ib_b);
+    }
+}
+
+/// Streaming generator: one interval per [`Generator::advance`] (or `m` file rows per
+/// [`Generator::next_rows`]), no allocation per step, so a 24 h record can be produced (and
+/// consumed) chunk by chunk in bounded memory. It holds the whole integration state (the
+/// interval counter and the integrated position), so chunks continue the one record exactly:
+/// the output does not depend on how it is cut.
 #[derive(Debug, Clone)]
 pub struct Generator<'a> {
-    traj: &'a Trajectory,
+    traj: Cow<'a, Trajectory>,
     rules: Vec<GaussLegendre>,
     adaptive: bool,
     dt: f64,
@@ -156,12 +242,25 @@ pub struct Generator<'a> {
     max_step: f64,
     k: u64,
     pos: [f64; 3],
+    row0_done: bool,
+}
+
+impl Generator<'static> {
+    /// As [`Generator::new`] owning (a copy of) the trajectory, for holders that outlive it
+    /// (e.g. a Python object streaming a long record).
+    pub fn owned(traj: Trajectory, dt: f64, subsamples: usize, opts: GenOptions) -> Result<Generator<'static>> {
+        Generator::build(Cow::Owned(traj), dt, subsamples, opts)
+    }
 }
 
 impl<'a> Generator<'a> {
     /// Starts at the trajectory start with interval `dt` (s, > 0) split into `subsamples`
     /// (≥ 1) equal sub-intervals.
     pub fn new(traj: &'a Trajectory, dt: f64, subsamples: usize, opts: GenOptions) -> Result<Generator<'a>> {
+        Generator::build(Cow::Borrowed(traj), dt, subsamples, opts)
+    }
+
+    fn build(traj: Cow<'a, Trajectory>, dt: f64, subsamples: usize, opts: GenOptions) -> Result<Generator<'a>> {
         check_finite("dt", &[dt])?;
         if dt <= 0.0 {
             return Err(Error::OutOfRange { arg: "dt", message: format!("sample interval must be > 0 s, got {dt}") });
@@ -178,7 +277,59 @@ impl<'a> Generator<'a> {
         }
         let s = traj.start();
         let rules = (1..=opts.nodes).map(GaussLegendre::new).collect();
-        Ok(Generator { traj, rules, adaptive: opts.adaptive, dt, subsamples, max_step, k: 0, pos: [s.lat, s.lon, s.alt] })
+        let pos = [s.lat, s.lon, s.alt];
+        Ok(Generator { traj, rules, adaptive: opts.adaptive, dt, subsamples, max_step, k: 0, pos, row0_done: false })
+    }
+
+    /// The trajectory sampled.
+    pub fn trajectory(&self) -> &Trajectory {
+        &self.traj
+    }
+
+    /// Sample interval, s.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// Longest quadrature step in use, s.
+    pub fn max_step(&self) -> f64 {
+        self.max_step
+    }
+
+    /// Intervals integrated so far.
+    pub fn intervals(&self) -> u64 {
+        self.k
+    }
+
+    /// File rows emitted so far by [`Generator::next_rows`] (0, or intervals + 1).
+    pub fn rows(&self) -> u64 {
+        if self.row0_done {
+            self.k + 1
+        } else {
+            0
+        }
+    }
+
+    /// Fills `out` with the next `m` file rows (see [`RowChunk`]): the first call starts with
+    /// row 0 (the current boundary, zero increments), every further row integrates one
+    /// interval. Reuses the buffers of `out`; allocates nothing once they are large enough.
+    pub fn next_rows(&mut self, m: usize, out: &mut RowChunk) -> Result<()> {
+        let k = self.subsamples;
+        out.clear_reserve(m, k);
+        for r in 0..m {
+            if !self.row0_done {
+                self.row0_done = true;
+                out.theta_b.extend_from_slice(&[0.0; 3]);
+                out.dv_b.extend_from_slice(&[0.0; 3]);
+            } else {
+                let span = 3 * k * r..3 * k * (r + 1);
+                let (th, dv) = self.advance(&mut out.theta_sub[span.clone()], &mut out.dv_sub[span])?;
+                out.theta_b.extend_from_slice(&th);
+                out.dv_b.extend_from_slice(&dv);
+            }
+            out.push_truth(&self.truth()?);
+        }
+        Ok(())
     }
 
     /// Time of the current boundary, s.
@@ -188,7 +339,7 @@ impl<'a> Generator<'a> {
 
     /// Truth at the current boundary (the start before the first `advance`).
     pub fn truth(&self) -> Result<TruthSample> {
-        truth_at(self.traj, self.time(), self.pos)
+        truth_at(&self.traj, self.time(), self.pos)
     }
 
     /// Integrates one interval: writes its `subsamples` sub-increments into `theta_sub` and
@@ -209,13 +360,14 @@ impl<'a> Generator<'a> {
             let mut th = Vector3::zeros();
             let mut dv = Vector3::zeros();
             let rules = if self.adaptive { &self.rules[..] } else { &self.rules[self.rules.len() - 1..] };
-            integrate_span(self.traj, rules, self.max_step, a, b, &mut self.pos, Some((&mut th, &mut dv)))?;
+            integrate_span(&self.traj, rules, self.max_step, a, b, &mut self.pos, Some((&mut th, &mut dv)))?;
             theta_sub[3 * j..3 * j + 3].copy_from_slice(th.as_slice());
             dv_sub[3 * j..3 * j + 3].copy_from_slice(dv.as_slice());
             total_th += th;
             total_dv += dv;
         }
         self.k += 1;
+        self.row0_done = true;
         Ok(([total_th.x, total_th.y, total_th.z], [total_dv.x, total_dv.y, total_dv.z]))
     }
 }

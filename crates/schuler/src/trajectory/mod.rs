@@ -22,6 +22,6 @@ pub mod quadrature;
 pub mod scenarios;
 
 pub use ecef::{Channel, EcefGenerator, EcefKinematics, EcefTrajectory, EcefTruth};
-pub use generate::{generate, generate_with, GenOptions, Generator, ImuRecord, TruthSample};
+pub use generate::{generate, generate_with, GenOptions, Generator, ImuRecord, RowChunk, TruthSample};
 pub use motion::{right_jacobian_times, Kinematics, Oscillation, Segment, Start, Trajectory};
 pub use quadrature::GaussLegendre;
