@@ -94,6 +94,53 @@ def cep_rate_bars(results: Sequence[MonteCarloResult]) -> bytes:
     return png_bytes(fig)
 
 
+def errors(result: Any, *, title: str) -> bytes:
+    """Errors of a solution against a reference (a :class:`schuler.evaluation.CompareResult`),
+    solution minus reference, against time from its ``t0``: position (north, east, down,
+    horizontal, m), velocity (NED, m/s) and attitude (roll, pitch, heading, deg) when present,
+    and the horizontal errors east vs north (m) with the CEP circle; the statistics windows
+    other than "all" are shaded alternately."""
+    t = np.asarray(result.t) - result.t0
+    hours = t[-1] > 7200.0 if t.size else False
+    x = t / 3600.0 if hours else t
+    xlabel = f"time since t0 = {result.t0:.10g} s [{'h' if hours else 's'}]"
+    panels = [("position error [m]", [("north", result.pos_err_ned[:, 0]), ("east", result.pos_err_ned[:, 1]),
+                                       ("down", result.pos_err_ned[:, 2]), ("horizontal", result.horizontal)])]  # fmt: skip
+    if result.vel_err_ned is not None:
+        panels.append(("velocity error [m/s]", [(f"v_{a}", result.vel_err_ned[:, i]) for i, a in enumerate("ned")]))
+    if result.att_err is not None:
+        panels.append(("attitude error [deg]", [(a, np.degrees(result.att_err[:, i])) for i, a in enumerate(("roll", "pitch", "heading"))]))
+    fig = _figure(10.0, 2.6 * len(panels) + 0.8)
+    grid = fig.add_gridspec(len(panels), 2, width_ratios=(3.0, 1.3))
+    first = None
+    for k, (label, curves) in enumerate(panels):
+        ax = fig.add_subplot(grid[k, 0], sharex=first)
+        first = first or ax
+        for j, w in enumerate(result.stats[1:]):
+            a, b = (w.start / 3600.0, w.end / 3600.0) if hours else (w.start, w.end)
+            ax.axvspan(a, b, color="0.85" if j % 2 else "0.93", lw=0, zorder=0)
+        for i, (name, y) in enumerate(curves):
+            ax.plot(x, y, lw=1.4 if name == "horizontal" else 0.9, color="k" if name == "horizontal" else f"C{i}", label=name)
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8, loc="upper left", ncol=len(curves))
+        if k == len(panels) - 1:
+            ax.set_xlabel(xlabel)
+    ax = fig.add_subplot(grid[:, 1])
+    ax.plot(result.pos_err_ned[:, 1], result.pos_err_ned[:, 0], ".", ms=2, color="C0")
+    cep = result.stats[0].cep_m
+    if np.isfinite(cep):
+        u = np.linspace(0.0, 2.0 * np.pi, 181)
+        ax.plot(cep * np.sin(u), cep * np.cos(u), color="C3", lw=1.2, label=f"CEP {cep:.3g} m")
+        ax.legend(fontsize=8, loc="upper right")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("east error [m]")
+    ax.set_ylabel("north error [m]")
+    ax.grid(True, alpha=0.3)
+    fig.suptitle(title, fontsize=10)
+    return png_bytes(fig)
+
+
 def allan(taus: Any, dev: Any, *, lo: Any, hi: Any, params: Any, units: str, title: str) -> bytes:
     """Allan deviation with confidence bars, fitted asymptotes and the parameter table
     (:func:`schuler.allan.plot`)."""
