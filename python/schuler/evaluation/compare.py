@@ -15,9 +15,9 @@ Signs, frames and units (one definition, used by every number here):
   to (−π, π]; each attitude is the body relative to its own local level, as the files give it.
   ``att_err_rotvec_n`` (m, 3) rad is the same error as one small rotation in NED:
   ``c_nb_sol = exp([φ×]) c_nb_ref`` (north tilt, east tilt, heading).
-- The solution is interpolated to the reference's epochs over their common span: position
-  linearly in ECEF (right across ±180° longitude and over the poles) for latitude and
-  longitude, height linearly on its own (so the chord does not sag below the track); velocity
+- The solution is interpolated to the reference's epochs over their common span: latitude and
+  longitude along the ECEF chord between the two samples' zero-height points (right across
+  ±180° longitude and over the poles), height linearly on its own; velocity
   linearly per NED component; attitude by slerp of ``q_nb``. Reference epochs outside the
   solution's span, or inside a solution interval longer than ``max_gap``, are left out and
   counted.
@@ -439,9 +439,13 @@ def _interpolate(sol: Track, t: FloatArray) -> dict[str, FloatArray | None]:
                 "v_n": None if sol.v_n is None else sol.v_n[rep], "q_nb": None if sol.q_nb is None else sol.q_nb[rep]}  # fmt: skip
     i = np.clip(np.searchsorted(ts, t, side="right") - 1, 0, ts.shape[0] - 2)
     s = (t - ts[i]) / (ts[i + 1] - ts[i])
-    r_e = lla_to_ecef(sol.lat, sol.lon, sol.alt)
+    # The chord between the two samples' zero-height points, so that the angle along the step
+    # advances linearly in time as linear lat/lon interpolation would (a chord between points at
+    # different heights would lean toward the higher one by Δh·L/(4R) for a step L); the chord's
+    # sag stays out of the height, which is interpolated on its own.
+    r_e = lla_to_ecef(sol.lat, sol.lon, np.zeros_like(sol.alt))
     r = r_e[i] + s[:, None] * (r_e[i + 1] - r_e[i])
-    lat, lon, _alt_chord = ecef_to_lla(r)
+    lat, lon, _sag = ecef_to_lla(r)
     alt = sol.alt[i] + s * (sol.alt[i + 1] - sol.alt[i])
     v = None if sol.v_n is None else sol.v_n[i] + s[:, None] * (sol.v_n[i + 1] - sol.v_n[i])
     q = None if sol.q_nb is None else _slerp(sol.q_nb, i, s)
