@@ -13,6 +13,7 @@ No navigation math here.
 
 from __future__ import annotations
 
+import re
 import tomllib
 from collections.abc import Sequence
 from pathlib import Path
@@ -153,7 +154,12 @@ def validate(model: type[M], data: Any, *, path: str | Path, prefix: Sequence[st
         lines = []
         for err in errors[:3]:
             text, show = _message(err)
-            at = where(err.get("loc", ()), data, prefix)
+            loc = tuple(err.get("loc", ()))
+            m = re.match(r"`(\w+)` (?:must|is|has) ", text) if err.get("type") == "value_error" else None
+            if m and not (loc and loc[-1] == m.group(1)):
+                # a model-level check about one key: name the key, drop it from the text
+                loc, text = (*loc, m.group(1)), text[len(m.group(1)) + 3 :]
+            at = where(loc, data, prefix)
             got = f", got {_fmt(err['input'])}" if show and "input" in err and not isinstance(err["input"], dict) else ""
             lines.append(f"{at}: {text}{got}" if at else f"{text}{got}")
         more = f" (and {len(errors) - 3} more)" if len(errors) > 3 else ""

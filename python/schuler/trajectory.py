@@ -385,7 +385,7 @@ def sample_count(rate_hz: float, duration: float, *, names: tuple[str, str] = ("
     message gives the two nearest valid durations. ``names`` are the argument/key names and
     ``where`` (e.g. ``"traj.toml: [output]"``) prefixes the message."""
     rate_name, dur_name = names
-    pre = f"{where} " if where else ""
+    pre = f"{where} " if where else ""  # e.g. "traj.toml: [output]"
     rate_hz = _finite(rate_name, rate_hz)
     duration = _finite(dur_name, duration)
     if rate_hz <= 0:
@@ -397,10 +397,8 @@ def sample_count(rate_hz: float, duration: float, *, names: tuple[str, str] = ("
     if abs(n - x) > WHOLE_SAMPLES_RTOL * max(1.0, x):
         lo, hi = math.floor(x), math.ceil(x)
         near = " or ".join(f"{k / rate_hz:.12g} s ({k} samples)" for k in (lo, hi) if k > 0)
-        raise ValueError(
-            f"{pre}`{dur_name}` = {duration!r} s is not a whole number of sample intervals "
-            f"1/{rate_name} = {1 / rate_hz:.12g} s ({x:.6f} samples); use {near}"
-        )
+        what = f"{where} {dur_name}: {duration!r} s" if where else f"`{dur_name}` = {duration!r} s"
+        raise ValueError(f"{what} is not a whole number of sample intervals of {1 / rate_hz:.12g} s ({x:.9g} intervals); use {near}")
     return int(n)
 
 
@@ -525,12 +523,21 @@ def generate_rows(
         raise ValueError(f"`subsamples` must be an integer >= 1, got {subsamples!r}")
     if not isinstance(chunk_rows, (int, np.integer)) or chunk_rows < 1:
         raise ValueError(f"`chunk_rows` must be an integer >= 1, got {chunk_rows!r}")
+    for d in _raw_rows(traj, n, 1.0 / rate_hz, int(subsamples), int(chunk_rows), nodes=nodes, max_step=max_step, earth_rate=earth_rate):
+        yield columns_of_rows(d, int(subsamples))
+
+
+def _raw_rows(
+    traj: Trajectory, n: int, dt: float, subsamples: int, chunk_rows: int, *, nodes: int = 8, max_step: float | None = None, earth_rate: float | None = None
+) -> Iterator[dict[str, FloatArray]]:
+    """The n + 1 rows of the core row stream as its dicts (``t``, ``lat``, ``v_n``, ``q_nb``,
+    ``euler``, ``theta_b``, ... per row), at most ``chunk_rows`` rows each."""
     start, seg, osc = traj._arrays()
-    stream = _core._TrajectoryStream(start, seg, osc, 1.0 / rate_hz, int(subsamples), int(nodes), max_step, earth_rate)
+    stream = _core._TrajectoryStream(start, seg, osc, dt, subsamples, int(nodes), max_step, earth_rate)
     left = n + 1
     while left > 0:
-        m = min(int(chunk_rows), left)
-        yield columns_of_rows(stream.next_rows(m), int(subsamples))
+        m = min(chunk_rows, left)
+        yield stream.next_rows(m)
         left -= m
 
 
@@ -695,6 +702,11 @@ class Scenario:
     def generate(self) -> ImuData:
         """The whole record in memory."""
         return generate(self.trajectory, rate_hz=self.rate_hz, duration=self.duration, subsamples=self.subsamples)
+
+    def raw_rows(self, chunk_rows: int = CHUNK_ROWS) -> Iterator[dict[str, FloatArray]]:
+        """The record as the core's row dicts (``t``, ``lat``, ``lon``, ``alt`` (m,), ``v_n``,
+        ``euler``, ``theta_b``, ``dv_b`` (m, 3), ``q_nb`` (m, 4), ...), row 0 the start."""
+        return _raw_rows(self.trajectory, self.n, 1.0 / self.rate_hz, self.subsamples, int(chunk_rows))
 
     def rows(self, chunk_rows: int = CHUNK_ROWS) -> Iterator[dict[str, FloatArray]]:
         """The record as file-column chunks (:func:`generate_rows`), in bounded memory."""

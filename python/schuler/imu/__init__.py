@@ -6,7 +6,8 @@ configuration (datasheet units, TOML) and the NumPy-facing API:
 - :class:`ImuConfig` (with :class:`GyroConfig`, :class:`AccelConfig`, :class:`FaultConfig`,
   :class:`HarmonicConfig`), :func:`load_config`, and :data:`presets` (dict-like by name);
 - :func:`simulate` (ideal increments), :func:`simulate_rates`, the streaming
-  :class:`ImuSimulator`, and :func:`simulate_scenario` for the CLI;
+  :class:`ImuSimulator`, :func:`simulate_scenario` (in memory) and
+  :func:`simulate_scenario_rows` (streamed, for the CLI);
 - cluster helpers :func:`cone_axes` and :func:`compensate` (Eq. 3.4).
 
 See ``docs/imu.md`` for the output model, units and conventions.
@@ -21,7 +22,7 @@ from schuler.imu.config import (
     load_config,
     presets,
 )
-from schuler.imu.scenario import ScenarioConfig
+from schuler.imu.scenario import AltimeterConfig, ScenarioConfig, load_simulation
 from schuler.imu.simulate import (
     FLAG_BIAS_STEP,
     FLAG_DROPPED,
@@ -34,10 +35,12 @@ from schuler.imu.simulate import (
     simulate,
     simulate_rates,
     simulate_scenario,
+    simulate_scenario_rows,
 )
 
 __all__ = [
     "AccelConfig",
+    "AltimeterConfig",
     "FaultConfig",
     "GyroConfig",
     "HarmonicConfig",
@@ -56,4 +59,6 @@ __all__ = [
     "simulate",
     "simulate_rates",
     "simulate_scenario",
+    "simulate_scenario_rows",
+    "load_simulation",
 ]

@@ -52,11 +52,14 @@ _TRIAD: Rows = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
 
 
 def _intensity_value(name: str, x: Any, positive: bool, where: str = "") -> float:
+    # the messages leave the key to the location pydantic reports with them (`name` unused)
     if isinstance(x, bool) or not isinstance(x, numbers.Real):
-        raise ValueError(f"`{name}` must be a number or a list of numbers (one per sensor), got {x!r}{where}")
+        raise ValueError(f"must be a number or a list of numbers (one per sensor), got {x!r}{where}")
     v = float(x)
-    if not math.isfinite(v) or (v <= 0.0 if positive else v < 0.0):
-        raise ValueError(f"`{name}` must be finite and {'> 0' if positive else '>= 0'}, got {v}{where}")
+    if not math.isfinite(v):
+        raise ValueError(f"must be finite, got {x!r}{where}")
+    if v <= 0.0 if positive else v < 0.0:
+        raise ValueError(f"must be {'> 0' if positive else '>= 0'}, got {x!r}{where}")
     return v
 
 

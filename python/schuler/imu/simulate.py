@@ -8,6 +8,7 @@ triad, more for skewed clusters).
 from __future__ import annotations
 
 from pathlib import Path
+from collections.abc import Iterator
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -173,13 +174,15 @@ def compensate(m: Any, bias: Any, z_out: Any) -> FloatArray:
 
 
 def simulate_scenario(config_path: str | Path) -> dict[str, np.ndarray[Any, Any]]:
-    """Runs the scenario of a TOML file (for ``schuler imu simulate``).
+    """Runs the scenario of a TOML file in one call, whole record in memory (the streaming form
+    is :func:`simulate_scenario_rows`, used by ``schuler imu simulate``).
 
     The file holds ``[imu]`` (an :class:`ImuConfig`, e.g. ``preset = "tactical-fog"``) and
     ``[scenario]`` (:class:`ScenarioConfig`): ``dt_s``, ``duration_s``, ``seed``, constant
     ideal rates ``w_ib_b`` (rad/s) and ``f_ib_b`` (m/s²) or an ``input_npz`` file with
-    ``theta_b`` and ``dv_b`` (and optionally ``temperature``), and an optional constant
-    ``temperature_c``. Relative paths are relative to the TOML file.
+    ``theta_b`` and ``dv_b`` (and optionally ``temperature``), or a reference ``trajectory``
+    scenario, and an optional constant ``temperature_c``. Relative paths are relative to the
+    TOML file.
 
     Returns
     -------
@@ -187,13 +190,12 @@ def simulate_scenario(config_path: str | Path) -> dict[str, np.ndarray[Any, Any]
         ``t`` (n,) s sample start times, ideal ``theta_b``/``dv_b`` (n, 3), measured ``gyro``
         (n, N_g) rad, ``accel`` (n, N_a) m/s, ``flags`` (n, N_g + N_a) uint8.
     """
-    from schuler.imu.scenario import ScenarioConfig, load_scenario
+    from schuler.imu.scenario import load_simulation
 
-    path = Path(config_path)
-    imu, sc = load_scenario(path)
-    assert isinstance(sc, ScenarioConfig)
-    theta_b, dv_b, temp = sc.inputs(path.parent)
-    sim = ImuSimulator(imu, sc.dt_s, seed=sc.seed)
+    s = load_simulation(config_path)
+    sc = s.scenario
+    theta_b, dv_b, temp = sc.inputs(s.base)
+    sim = ImuSimulator(s.imu, sc.dt_s, seed=sc.seed)
     out = sim.process(theta_b, dv_b, temp)
     n = theta_b.shape[0]
     return {
@@ -204,3 +206,69 @@ def simulate_scenario(config_path: str | Path) -> dict[str, np.ndarray[Any, Any]
         "accel": out.accel,
         "flags": out.flags,
     }
+
+
+class ScenarioRows:
+    """A simulation file run as a stream of file rows (see :func:`simulate_scenario_rows`).
+
+    Attributes: ``simulation`` (the loaded file), ``rows_total`` (n + 1), ``n_gyro``,
+    ``n_accel``, ``has_truth`` (a ``trajectory`` source: truth and ``alt_aiding`` columns).
+    """
+
+    def __init__(self, config_path: str | Path, *, chunk_rows: int | None = None) -> None:
+        from schuler.imu.scenario import CHUNK_ROWS, load_simulation
+
+        self.simulation = load_simulation(config_path)
+        self.chunk_rows = int(chunk_rows or CHUNK_ROWS)
+        if self.chunk_rows < 1:
+            raise ValueError(f"`chunk_rows` must be >= 1, got {chunk_rows}")
+        sc = self.simulation.scenario
+        self.rows_total = self.simulation.samples() + 1
+        self.has_truth = sc.trajectory is not None
+        self._sim = ImuSimulator(self.simulation.imu, sc.dt_s, seed=sc.seed)
+        self.n_gyro = int(self._sim._sim.n_gyro)
+        self.n_accel = int(self._sim._sim.n_accel)
+
+    def __iter__(self) -> Iterator[dict[str, np.ndarray[Any, Any]]]:
+        sim = self._sim
+        sc = self.simulation.scenario
+        alt_cfg = self.simulation.altimeter
+        sigma = alt_cfg.sigma if alt_cfg is not None else 0.0
+        from schuler.imu.scenario import ALT_STREAM
+
+        rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([int(sc.seed), ALT_STREAM])))
+        ng, na = self.n_gyro, self.n_accel
+        done = 0
+        for row in self.simulation.input_rows(self.chunk_rows):
+            m = row["t"].shape[0]
+            first = 1 if done == 0 else 0  # file row 0 (the epoch row) carries no sample
+            done += m
+            gyro = np.zeros((m, ng))
+            accel = np.zeros((m, na))
+            flags = np.zeros((m, ng + na), dtype=np.uint8)
+            if m > first:
+                temp = row.get("temperature")
+                out = sim.process(row["theta_b"][first:], row["dv_b"][first:], None if temp is None else temp[first:])
+                gyro[first:], accel[first:], flags[first:] = out.gyro, out.accel, out.flags
+            chunk: dict[str, np.ndarray[Any, Any]] = {"t": row["t"], "gyro": gyro, "accel": accel, "flags": flags,
+                                                       "theta_b": row["theta_b"], "dv_b": row["dv_b"]}
+            if self.has_truth:
+                for k in ("lat", "lon", "alt", "v_n", "q_nb", "euler"):
+                    chunk[k] = row[k]
+                alt = np.asarray(row["alt"], dtype=np.float64)
+                chunk["alt_aiding"] = alt + sigma * rng.standard_normal(m) if sigma > 0 else alt.copy()
+            yield chunk
+
+
+def simulate_scenario_rows(config_path: str | Path, *, chunk_rows: int | None = None) -> ScenarioRows:
+    """The simulation of a TOML file (as :func:`simulate_scenario`) as an iterable of file-row
+    chunks, in bounded memory: row k = 0..n at ``t_k = k dt_s``; row 0 (the epoch row) holds
+    zero increments, row k the output over ``(t_{k-1}, t_k]``. Each chunk is a dict of ``t``
+    (m,), measured ``gyro`` (m, N_g) rad and ``accel`` (m, N_a) m/s, ``flags`` (m, N_g + N_a)
+    uint8, ideal ``theta_b``/``dv_b`` (m, 3), and with a ``trajectory`` source the truth
+    ``lat``, ``lon``, ``alt`` (m,), ``v_n``, ``euler`` (m, 3), ``q_nb`` (m, 4) and
+    ``alt_aiding`` (m,) m: the truth height plus the ``[altimeter] sigma`` white noise (numpy
+    PCG64 seeded by ``[seed, ALT_STREAM]``). The simulator's random streams and sensor states
+    continue across chunks: the rows equal those of :func:`simulate_scenario` bit for bit,
+    whatever ``chunk_rows``."""
+    return ScenarioRows(config_path, chunk_rows=chunk_rows)
