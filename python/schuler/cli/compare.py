@@ -102,7 +102,7 @@ def _print(result: Any, solution: Path, reference: Path) -> None:
     console = Console()
     for label, tr in (("solution", result.solution), ("reference", result.reference)):
         have = ", ".join(x for x, ok in (("velocity", tr.v_n is not None), ("attitude", tr.q_nb is not None)) if ok) or "position only"
-        console.print(f"{label}: {tr.name} ({tr.kind}; {len(tr)} rows, t = {tr.t[0]:.10g} .. {tr.t[-1]:.10g} s; {have})")
+        console.print(f"{label}: {tr.name} ({tr.kind}; {len(tr)} rows, t = {tr.t[0]:.15g} .. {tr.t[-1]:.15g} s; {have})")
         for c in tr.comments:
             console.print(f"  # {c}", markup=False, highlight=False)
         for k, v in tr.metadata.items():
@@ -111,7 +111,7 @@ def _print(result: Any, solution: Path, reference: Path) -> None:
         f"reference epochs used: {result.n_used} of {result.n_reference} ({result.n_outside} outside the solution's span, "
         f"{result.n_in_gaps} in solution gaps > {result.max_gap:.4g} s"
         + (f", {result.n_off_epochs} not on a solution epoch" if result.n_off_epochs else "")
-        + f"); t0 = {result.t0:.10g} s"
+        + f"); t0 = {result.t0:.15g} s"
     )
     w = result.stats[0]
     table = Table(title=f"{solution.name} minus {reference.name}: {w.n_epochs} epochs over {w.t_last:.6g} s, "

@@ -407,13 +407,13 @@ def _check_time_bases(sol: Track, ref: Track) -> None:
     bs, br = _time_base(float(sol.t[0])), _time_base(float(ref.t[0]))
     if bs != br:
         raise ValueError(
-            f"the time bases differ: {sol.name} starts at t = {sol.t[0]:.10g} s ({_BASE_TEXT[bs]}) but {ref.name} starts at "
-            f"t = {ref.t[0]:.10g} s ({_BASE_TEXT[br]}); put both files on one time base (shift one by the other's start) first"
+            f"the time bases differ: {sol.name} starts at t = {sol.t[0]:.15g} s ({_BASE_TEXT[bs]}) but {ref.name} starts at "
+            f"t = {ref.t[0]:.15g} s ({_BASE_TEXT[br]}); put both files on one time base (shift one by the other's start) first"
         )
     if sol.t[-1] < ref.t[0] or ref.t[-1] < sol.t[0]:
         raise ValueError(
-            f"no common time span: {sol.name} covers t = {sol.t[0]:.10g} .. {sol.t[-1]:.10g} s and {ref.name} covers "
-            f"t = {ref.t[0]:.10g} .. {ref.t[-1]:.10g} s; they do not overlap"
+            f"no common time span: {sol.name} covers t = {sol.t[0]:.15g} .. {sol.t[-1]:.15g} s and {ref.name} covers "
+            f"t = {ref.t[0]:.15g} .. {ref.t[-1]:.15g} s; they do not overlap"
         )
 
 
@@ -520,7 +520,7 @@ def compare(
     idx = np.flatnonzero(use)
     if idx.size == 0:
         raise ValueError(
-            f"no reference epoch of {ref.name} lies inside the span of {sol.name} (t = {ts[0]:.10g} .. {ts[-1]:.10g} s)"
+            f"no reference epoch of {ref.name} lies inside the span of {sol.name} (t = {ts[0]:.15g} .. {ts[-1]:.15g} s)"
             + (f" outside its gaps longer than {max_gap:g} s" if n_in_gaps else "")
             + (" on one of its epochs (exact_epochs)" if n_off_epochs else "")
         )
@@ -564,7 +564,7 @@ def compare(
             raise ValueError(f"a window must be start:end with finite start < end (s), got {a!r}:{b!r}")
         m = (rel >= a) & (rel <= b)
         if not np.any(m):
-            raise ValueError(f"the window {a:g}:{b:g} s holds no reference epoch; the common span is 0:{span:g} s from t0 = {t0:.10g} s")
+            raise ValueError(f"the window {a:g}:{b:g} s holds no reference epoch; the common span is 0:{span:g} s from t0 = {t0:.15g} s")
         stats.append(window(f"{a:g}:{b:g}", a, b, m))
     if every is not None:
         edges = bins(span, float(every))
