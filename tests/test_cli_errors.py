@@ -98,17 +98,17 @@ def test_navigate_blames_only_flags_the_user_gave(tmp_path: Path) -> None:
 
 
 def test_failed_navigation_destroyed_the_existing_output(tmp_path: Path) -> None:
-    log = _rest_log(tmp_path / "rest.csv", n=3000)
+    log = _rest_log(tmp_path / "rest.csv", n=8000)  # the defect after the 60 s the physics check reads
     out = tmp_path / "sol.csv"
     previous = b"a previous solution the user wants to keep\n"
     out.write_bytes(previous)
     lines = log.read_text().splitlines()
-    k = next(i for i, ln in enumerate(lines) if ln.startswith("t,")) + 2500
+    k = next(i for i, ln in enumerate(lines) if ln.startswith("t,")) + 7500
     lines[k] = lines[k].split(",", 1)[0] + ",nan," + lines[k].split(",", 2)[2]
     bad = tmp_path / "bad.csv"
     bad.write_text("\n".join(lines) + "\n")
     code, text = _run(["navigate", str(bad), *INIT, "--out", str(out), "--chunk-rows", "500"])
-    assert code == 2 and "data row 2500" in text, text
+    assert code == 2 and "data row 7500" in text, text
     assert out.read_bytes() == previous  # untouched
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []  # no temporary left
     # On request the rows computed before the defect are kept, and the message says where.
@@ -117,7 +117,7 @@ def test_failed_navigation_destroyed_the_existing_output(tmp_path: Path) -> None
     assert code == 2 and str(partial) in " ".join(text.split()), text
     sol = read_solution(partial)
     # the epoch row and the whole chunks before the defect (chunk edges follow CSV blocks)
-    assert 500 <= len(sol["t"]) < 2500
+    assert 500 <= len(sol["t"]) < 7500
     assert np.array_equal(sol["t"], np.arange(len(sol["t"])) * 0.01)
     assert out.read_bytes() == previous
 

@@ -125,7 +125,8 @@ def test_trajectory_spelling_and_subsample_columns_are_read(tmp_path: Path) -> N
 def test_csv_units_line_is_checked(tmp_path: Path) -> None:
     rows = _good_rows(4)
     p = _write_csv(tmp_path / "u.csv", rows, comment="# units: t=s, dtheta_x=rad, dv_z=m s^-2")
-    with pytest.raises(ImuLogError, match=r"column 'dv_z' is declared in 'm s\^-2', but the format requires 'm/s'"):
+    # a specific force where a velocity increment belongs: a different dimension, refused
+    with pytest.raises(ImuLogError, match=r"column 'dv_z' is declared in 'm s\^-2', a specific force, but it holds a velocity \(unit 'm/s'\)"):
         open_imu_log(p)
     p2 = _write_csv(tmp_path / "u2.csv", rows, comment="# units: t=s, dtheta_x=rad, dv_z=m/s")
     assert read_imu_log(p2).units["dv_z"] == "m/s"
@@ -134,8 +135,8 @@ def test_csv_units_line_is_checked(tmp_path: Path) -> None:
 def test_parquet_units_metadata_is_checked(tmp_path: Path) -> None:
     p = _to_parquet(_good_rows(4), tmp_path / "u.parquet")
     table = pq.read_table(p)
-    pq.write_table(table.replace_schema_metadata({"units": '{"dtheta_y": "deg"}'}), p)
-    with pytest.raises(ImuLogError, match=r"column 'dtheta_y' is declared in 'deg', but the format requires 'rad'"):
+    pq.write_table(table.replace_schema_metadata({"units": '{"dtheta_y": "deg/s"}'}), p)
+    with pytest.raises(ImuLogError, match=r"column 'dtheta_y' is declared in 'deg/s', an angular rate, but it holds an angle"):
         open_imu_log(p)
 
 

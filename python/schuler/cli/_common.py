@@ -73,6 +73,26 @@ def check_output_path(path: Path, *, param: str = "--out", suffixes: tuple[str, 
     return path
 
 
+def parse_pairs(spec: str | None, *, param: str) -> dict[str, str] | None:
+    """``'a=1,b=x'`` -> ``{"a": "1", "b": "x"}`` (``None`` for no spec); a malformed item is
+    refused naming ``param``. Matrices in values are not split (use ``;`` between rows)."""
+    if spec is None:
+        return None
+    out: dict[str, str] = {}
+    for item in spec.split(","):
+        if not item.strip():
+            continue
+        if "=" not in item:
+            raise CliError(f"items are name=value pairs separated by commas, got {item.strip()!r}", param=param)
+        k, v = (x.strip() for x in item.split("=", 1))
+        if not k or not v:
+            raise CliError(f"items are name=value pairs separated by commas, got {item.strip()!r}", param=param)
+        if k in out:
+            raise CliError(f"{k!r} is given twice", param=param)
+        out[k] = v
+    return out
+
+
 def print_written(path: Path) -> None:
     """``wrote PATH: N rows, columns ...`` for a table file just written."""
     from schuler.io._tables import read_table_info

@@ -10,7 +10,7 @@ from typing import Any
 import click
 
 from schuler.cli import main
-from schuler.cli._common import FiniteFloat, check_output_path, fail
+from schuler.cli._common import FiniteFloat, check_output_path, fail, parse_pairs
 from schuler.earth.validity import ALT_MAX, ALT_MIN, LON_MAX_DEG, LON_MIN_DEG, check_alt, check_lat_deg, check_lon_deg, wrap_lon_deg
 
 
@@ -46,6 +46,17 @@ _CONING = ("none", "one_previous", "two_sample", "three_sample", "four_sample", 
 @click.option("--allow-gaps", is_flag=True, help="Accept time steps longer than 1.5 x the nominal interval.")
 @click.option("--output-every", type=click.IntRange(min=1), default=1, show_default=True, help="Write every N-th interval (decimation).")
 @click.option("--no-quaternion", is_flag=True, help="Leave out the q0..q3 columns.")
+@click.option("--columns", "columns_spec", metavar="MAP",
+              help="Your own column names: canonical=file pairs, e.g. 't=time_s,gx=GyroX,gy=GyroY,gz=GyroZ,ax=AccX,ay=AccY,az=AccZ' "
+                   "(gx..az are rates or increments by their unit; or name format columns such as w_x, dv_x, alt_aiding).")
+@click.option("--units", "units_spec", metavar="UNITS",
+              help="Units of the log's columns, converted to SI: e.g. 'gyro=deg/s,accel=g,t=ms' or per column 'gx=0.01*deg/s' "
+                   "(raw counts as <scale>*<unit>); t takes s, ms, us, ns or iso. Must agree with units the file declares.")
+@click.option("--axes", "axes_spec", metavar="AXES",
+              help="The file's sensor axes as three letters naming the body direction of its x, y, z (F/B, R/L, D/U): FLU, RFU, ...; "
+                   "or a 3x3 rotation c_bs 'a,b,c;d,e,f;g,h,i' (v_b = c_bs v_s). Default FRD (forward-right-down).")
+@click.option("--no-physics-check", is_flag=True,
+              help="Navigate even if the log contradicts physics at rest (specific force = gravity, rate = earth rate + bias).")
 @click.option("--keep-partial", is_flag=True,
               help="If navigation fails or is interrupted, keep the rows computed so far as NAME.partial.SUFFIX (a previous --out file is always kept).")
 @click.option("--chunk-rows", type=click.IntRange(min=2), default=65_536, show_default=True, help="Rows read and integrated per chunk.")
@@ -53,7 +64,8 @@ def navigate(imu_file: Path, out_path: Path, init_file: Path | None, init_from_t
              init_lon_deg: float | None, init_alt_m: float | None, init_v_n_mps: float | None, init_v_e_mps: float | None,
              init_v_d_mps: float | None, init_roll_deg: float | None, init_pitch_deg: float | None, init_yaw_deg: float | None,
              frame: str, coning: str, subsamples: int, source: str | None, altimeter_tau_s: float, no_alt_aiding: bool,
-             allow_gaps: bool, output_every: int, no_quaternion: bool, keep_partial: bool, chunk_rows: int) -> None:
+             allow_gaps: bool, output_every: int, no_quaternion: bool, columns_spec: str | None, units_spec: str | None, axes_spec: str | None,
+             no_physics_check: bool, keep_partial: bool, chunk_rows: int) -> None:
     """Integrate the IMU log IMU_FILE (CSV or Parquet: t in s, increments dtheta_* rad / dv_* m/s
     or rates w_* rad/s / f_* m/s^2, body axes forward-right-down; see docs/file_formats.md) from
     an initial state and write the navigation solution to --out."""
@@ -106,6 +118,8 @@ def navigate(imu_file: Path, out_path: Path, init_file: Path | None, init_from_t
                 imu_file, out_path, init=init, init_from_truth=init_from_truth, frame=frame, coning=coning,
                 subsamples=subsamples, source=source, use_alt_aiding=not no_alt_aiding, altimeter_tau=altimeter_tau_s,  # type: ignore[arg-type]
                 allow_gaps=allow_gaps, output_every=output_every, quaternion=not no_quaternion, chunk_rows=chunk_rows, keep_partial=keep_partial,
+                columns=parse_pairs(columns_spec, param='--columns'), units=parse_pairs(units_spec, param='--units'), axes=axes_spec,
+                physics_check=not no_physics_check,
                 progress=update,
             )  # fmt: skip
     except (ImuLogError, ValueError) as exc:
@@ -142,6 +156,8 @@ def _print_navigation_summary(summary: Any, imu_file: Path, out_path: Path) -> N
     """The end-of-run table: duration, samples, final state, and truth errors if any."""
     import math
 
+    import numpy as np
+
     from rich.console import Console
     from rich.table import Table
 
@@ -162,6 +178,14 @@ def _print_navigation_summary(summary: Any, imu_file: Path, out_path: Path) -> N
         ("final v_n, v_e, v_d, m/s", ", ".join(f"{x:+.6f}" for x in f["v_n"])),
         ("final roll_deg, pitch_deg, yaw_deg", ", ".join(f"{math.degrees(f[k]):+.6f}" for k in ("roll", "pitch", "yaw"))),
     ]
+    pc = summary.physics
+    if pc is not None:
+        if pc.checked and pc.t_static is not None:
+            state = "agrees" if pc.ok else "DISAGREES (not enforced)"
+            rows.append(("physics at rest", f"{state}: |f| {float(np.linalg.norm(pc.f_mean_b)):.6g} m/s^2 vs gravity {pc.g_expected:.6g}, "
+                                            f"|w| {float(np.linalg.norm(pc.w_mean_b)):.3g} rad/s over t = {pc.t_static[0]:.6g}..{pc.t_static[1]:.6g} s"))  # fmt: skip
+        for note in pc.notes:
+            rows.append(("physics check", note))
     if summary.final_horizontal_error is not None:
         rows.append(("truth: final horizontal error, m", f"{summary.final_horizontal_error:.6g}"))
         rows.append(("truth: final vertical error (up), m", f"{summary.final_vertical_error:+.6g}"))

@@ -58,6 +58,8 @@ class CsvPreamble:
     """Header row."""
     lines_before_data: int
     """Number of file lines before the first data row (comments and the header)."""
+    first_row: dict[str, str]
+    """Text of each field of the first data row (empty if there is none), for sniffing."""
 
 
 def read_csv_preamble(path: Path) -> CsvPreamble | None:
@@ -66,7 +68,8 @@ def read_csv_preamble(path: Path) -> CsvPreamble | None:
     comments: list[str] = []
     units: dict[str, str] = {}
     n = 0
-    with path.open("r", encoding="utf-8", newline="") as fh:
+    # utf-8-sig: a byte-order mark (as spreadsheet programs write) is not part of the first name.
+    with path.open("r", encoding="utf-8-sig", newline="") as fh:
         for line in fh:
             n += 1
             stripped = line.strip()
@@ -77,8 +80,13 @@ def read_csv_preamble(path: Path) -> CsvPreamble | None:
                 continue
             if not stripped:
                 raise ValueError(f"line {n} is blank; only `#` comment lines may precede the header row")
-            header = next(csv.reader([line]))
-            return CsvPreamble(tuple(comments), units, tuple(c.strip() for c in header), n)
+            header = tuple(c.strip() for c in next(csv.reader([line])))
+            first: dict[str, str] = {}
+            for nxt in fh:
+                if nxt.strip():
+                    first = dict(zip(header, next(csv.reader([nxt]), [])))
+                    break
+            return CsvPreamble(tuple(comments), units, header, n, first)
     return None
 
 
@@ -109,7 +117,12 @@ def parquet_units(schema: pa.Schema) -> dict[str, str]:
         units.update({str(k): str(v) for k, v in decoded.items()})
     for f in schema:
         if f.metadata and b"unit" in f.metadata:
-            units[f.name] = f.metadata[b"unit"].decode("utf-8")
+            u = f.metadata[b"unit"].decode("utf-8")
+            if f.name in units and normalize_unit(units[f.name]) != normalize_unit(u):
+                # Either could be the stale one: refuse rather than let one silently win.
+                raise ValueError(f"conflicting units for column {f.name!r}: the schema metadata `{PARQUET_UNITS_KEY}` says "
+                                 f"{units[f.name]!r}, the field metadata `unit` says {u!r}; declare one")
+            units[f.name] = u
     return units
 
 

@@ -24,6 +24,7 @@ from __future__ import annotations
 import csv
 import itertools
 import math
+import re
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -40,10 +41,10 @@ from schuler.io._tables import (
     Format,
     TableWriter,
     file_format,
-    normalize_unit,
     parquet_units,
     read_csv_preamble,
 )
+from schuler.io.units import parse_unit
 
 __all__ = [
     "AXES",
@@ -60,6 +61,9 @@ __all__ = [
 ]
 
 AXES = ("x", "y", "z")
+#: ISO 8601 date-time text (``2024-05-01T12:00:00.125Z``, a space for the T allowed).
+_ISO_RE = re.compile(r"^\d{4}-\d{2}-\d{2}[T ]\d{2}:\d{2}")
+_TZ_RE = re.compile(r"(Z|[+-]\d{2}:?\d{2})$")
 #: A time step longer than GAP_FACTOR x the nominal interval is a gap.
 GAP_FACTOR = 1.5
 #: Default rows per chunk when streaming.
@@ -76,6 +80,48 @@ for _p, _u in _PREFIX_UNITS.items():
         COLUMN_UNITS[f"{_p}_{_a}"] = _u
 
 Source = Literal["increments", "rates"]
+
+_DIM_TEXT = {"angle": "an angle", "rate": "an angular rate", "velocity": "a velocity", "accel": "a specific force",
+             "time": "a time", "length": "a length", "none": "a plain number"}
+#: Short column names of a column map; the kind (rate or increment) follows the unit.
+_SHORT = {f"{g[0]}{a}": (g, a) for g in ("gyro", "accel") for a in AXES}
+#: Keys of a units declaration that stand for several columns.
+_UNIT_GROUPS = ("t", "time", "gyro", "accel")
+#: Body axis (forward-right-down) of each axis letter of an ``axes`` spelling.
+_AXIS_LETTERS = {"F": (0, 1.0), "B": (0, -1.0), "R": (1, 1.0), "L": (1, -1.0), "D": (2, 1.0), "U": (2, -1.0)}
+
+
+def _axes_matrix(axes: str | Any | None, path: Path) -> FloatArray | None:
+    """``c_bs`` (``v_b = c_bs @ v_s``, s the file's sensor axes, b forward-right-down) from
+    three letters naming the body direction of the file's x, y, z (``"FLU"``, ``"RFU"``) or a
+    3x3 rotation matrix; ``None`` for the identity (``"FRD"``). Mirrors are refused."""
+    if axes is None:
+        return None
+    if isinstance(axes, str) and axes.strip().isalpha():
+        word = axes.strip().upper()
+        if len(word) != 3 or any(ch not in _AXIS_LETTERS for ch in word):
+            raise ImuLogError(path, f"axes {axes!r}: give three letters from F/B (forward/back), R/L (right/left), D/U (down/up) naming "
+                              "the body direction of the file's x, y and z axes, e.g. FRD (the format's own), FLU, RFU, or a 3x3 matrix")  # fmt: skip
+        c = np.zeros((3, 3))
+        for j, ch in enumerate(word):
+            i, sign = _AXIS_LETTERS[ch]
+            c[i, j] = sign
+    else:
+        try:
+            if isinstance(axes, str):
+                c = np.array([[float(x) for x in row.replace(",", " ").split()] for row in axes.split(";")], dtype=np.float64)
+            else:
+                c = np.asarray(axes, dtype=np.float64)
+        except ValueError:
+            raise ImuLogError(path, f"axes {axes!r}: a matrix is written row by row, 'a,b,c; d,e,f; g,h,i'") from None
+        if c.shape != (3, 3) or not np.all(np.isfinite(c)):
+            raise ImuLogError(path, f"axes: the matrix c_bs must be 3x3 and finite, got shape {c.shape}")
+    if np.max(np.abs(c.T @ c - np.eye(3))) > 1e-6:
+        raise ImuLogError(path, f"axes {axes!r}: c_bs is not a rotation (its columns must be orthonormal)")
+    if np.linalg.det(c) < 0:
+        raise ImuLogError(path, f"axes {axes!r} is a mirror image (left-handed): no rotation turns it into forward-right-down; "
+                          "check the letters (e.g. FLU and RFU are right-handed, FRU is not) or negate one axis by its unit")  # fmt: skip
+    return None if np.array_equal(c, np.eye(3)) else c
 
 
 class ImuLogError(SchulerError, ValueError):
@@ -201,6 +247,9 @@ class ImuLogReader:
         subsamples: int = 1,
         allow_gaps: bool = False,
         chunk_rows: int = CHUNK_ROWS,
+        columns: Mapping[str, str] | None = None,
+        units: Mapping[str, str] | None = None,
+        axes: str | Any | None = None,
     ) -> None:
         self.path = Path(path)
         self.format: Format = file_format(self.path)
@@ -225,31 +274,131 @@ class ImuLogReader:
                 raise ImuLogError(self.path, f"cannot read the CSV header: {exc}") from None
             if pre is None:
                 raise ImuLogError(self.path, "the file is empty (no header row and no data rows)")
-            self.columns: tuple[str, ...] = pre.columns
-            self.units = dict(pre.units)
+            file_columns: tuple[str, ...] = pre.columns
+            file_units = dict(pre.units)
             self.comments = pre.comments
             self._lines_before_data = pre.lines_before_data
+            self._first_values = pre.first_row
         else:
             try:
                 pf = pq.ParquetFile(self.path)
             except (pa.ArrowException, OSError) as exc:
                 raise ImuLogError(self.path, f"not a readable Parquet file: {exc}") from None
             self._schema = pf.schema_arrow
-            self.columns = tuple(self._schema.names)
-            self.units = parquet_units(self._schema)
+            file_columns = tuple(self._schema.names)
+            try:
+                file_units = parquet_units(self._schema)
+            except ValueError as exc:
+                raise ImuLogError(self.path, str(exc)) from None
             self.num_rows = pf.metadata.num_rows
-            for f in self._schema:
-                if f.name in self.columns and not (pa.types.is_floating(f.type) or pa.types.is_integer(f.type) or pa.types.is_null(f.type)):
-                    if _unit_of(f.name) is not None or f.name == "t":
-                        raise ImuLogError(self.path, f"column {f.name!r} has type {f.type}; numbers (float64) expected", column=f.name)
-        dup = sorted({c for c in self.columns if self.columns.count(c) > 1})
+            self._first_values = {}
+        dup = sorted({c for c in file_columns if file_columns.count(c) > 1})
         if dup:
             raise ImuLogError(self.path, f"duplicate column names {dup}", column=dup[0])
+        self.file_columns = file_columns
+        self._map_columns(columns, units, file_units)
         self._choose_columns(source)
-        self._check_units()
+        self._resolve_units()
+        self.c_bs = _axes_matrix(axes, self.path)
+        if self.format == "parquet":
+            for f in self._schema:
+                c = self._canon.get(f.name)
+                if c in self._needed and not (pa.types.is_floating(f.type) or pa.types.is_integer(f.type) or pa.types.is_null(f.type)
+                                              or (c == "t" and pa.types.is_timestamp(f.type))):
+                    raise ImuLogError(self.path, f"column {f.name!r} has type {f.type}; numbers (float64) expected", column=f.name)
         self._nominal_dt: float | None = None
+        self.time_resolution = 0.0
 
     # -- header checks -------------------------------------------------------------------
+    def _map_columns(self, columns: Mapping[str, str] | None, units: Mapping[str, str] | None, file_units: dict[str, str]) -> None:
+        """Builds the canonical view of the header: ``columns`` maps canonical names (or the
+        short ``gx gy gz ax ay az``) to file columns; a file column shadowed by a mapped one of
+        the same canonical name is ignored. Units: the file's declarations (by file column) and
+        the caller's (by canonical name, short name, or ``gyro``/``accel``/``t``) must agree."""
+        user_units = {str(k).strip(): str(v) for k, v in (units or {}).items()}
+        for k in user_units:
+            if k not in _UNIT_GROUPS and k not in _SHORT and _unit_of(k) is None:
+                raise ImuLogError(self.path, f"units: unknown column {k!r}; give units for t, gyro, accel, gx..az or a log column "
+                                  "name such as w_x, dtheta_x, f_x, dv_x, lat")  # fmt: skip
+        mapping = {str(k).strip(): str(v).strip() for k, v in (columns or {}).items()}
+        for canon, fcol in mapping.items():
+            if fcol not in self.file_columns:
+                raise ImuLogError(self.path, f"column map {canon}={fcol}: the file has no column {fcol!r}; it has {list(self.file_columns)}", column=fcol)
+            if canon not in _SHORT and _unit_of(canon) is None:
+                raise ImuLogError(self.path, f"column map {canon}={fcol}: {canon!r} is not a log column; map t, gx gy gz, ax ay az, "
+                                  "or a format name (dtheta_x, dv_x, w_x, f_x, alt_aiding, truth columns)")
+        targets = list(mapping.values())
+        dup = sorted({c for c in targets if targets.count(c) > 1})
+        if dup:
+            raise ImuLogError(self.path, f"column map: file column {dup[0]!r} is mapped twice", column=dup[0])
+        # Short names: the kind (rate or increment) follows the declared unit.
+        resolved: dict[str, str] = {}
+        for canon, fcol in mapping.items():
+            if canon in _SHORT:
+                group, axis = _SHORT[canon]
+                text = user_units.get(canon) or user_units.get(group) or file_units.get(fcol)
+                dim = parse_unit(text, what=f"unit of {canon}").dimension if text else ("rate" if group == "gyro" else "accel")
+                prefix = {("gyro", "rate"): "w", ("gyro", "angle"): "dtheta", ("accel", "accel"): "f", ("accel", "velocity"): "dv"}.get((group, dim))
+                if prefix is None:
+                    raise ImuLogError(self.path, f"column {fcol!r} mapped as {canon} is declared in {text!r}, a {dim}; a {group} column takes "
+                                      + ("an angle rate (rad/s, deg/s, deg/h) or an angle increment (rad, deg)" if group == "gyro"
+                                         else "a specific force (m/s^2, g, mg) or a velocity increment (m/s)"), column=fcol)  # fmt: skip
+                resolved[f"{prefix}_{axis}"] = fcol
+                if canon in user_units:
+                    user_units[f"{prefix}_{axis}"] = user_units.pop(canon)
+            else:
+                resolved[canon] = fcol
+        self.column_map = dict(resolved)
+        self._canon = {fcol: canon for canon, fcol in resolved.items()}
+        shadowed = [c for c in self.file_columns if c in resolved and c not in self._canon]
+        view = []
+        for c in self.file_columns:
+            if c in self._canon:
+                view.append(self._canon[c])
+            elif c not in shadowed:
+                self._canon[c] = c
+                view.append(c)
+        self.columns: tuple[str, ...] = tuple(view)
+        self._file_of = {canon: fcol for fcol, canon in self._canon.items()}
+        self._file_units = {self._canon[f]: u for f, u in file_units.items() if f in self._canon}
+        self._user_units = user_units
+
+    def _resolve_units(self) -> None:
+        """The unit of every column read: the caller's and the file's declarations must agree;
+        each must have the column's dimension; undeclared columns are in the format's unit."""
+        self.units: dict[str, str] = {}
+        self._factor: dict[str, float] = {}
+        self.time_unit = parse_unit("s")
+        for c in self._needed:
+            group = "t" if c == "t" else ("gyro" if c in self._gyro_cols else "accel" if c in self._accel_cols else None)
+            user = self._user_units.get(c) or (self._user_units.get(group) if group else None) or (self._user_units.get("time") if c == "t" else None)
+            filed = self._file_units.get(c)
+            where = f"column {self._file_of.get(c, c)!r}" + (f" (as {c})" if self._file_of.get(c, c) != c else "")
+            try:
+                u_user = parse_unit(user, what=f"the unit given for {where}") if user is not None else None
+                u_file = parse_unit(filed, what=f"the unit the file declares for {where}") if filed is not None else None
+            except ValueError as exc:
+                raise ImuLogError(self.path, str(exc), column=c) from None
+            if u_user is not None and u_file is not None and (u_user.dimension, u_user.factor, u_user.iso) != (u_file.dimension, u_file.factor, u_file.iso):
+                raise ImuLogError(self.path, f"conflicting units for {where}: the file declares {filed!r}, the units given say {user!r}; "
+                                  "declare one (remove the file's declaration or give the same unit)", column=c)  # fmt: skip
+            unit = u_user or u_file
+            expected = _unit_of(c)
+            if unit is None or expected is None:
+                continue
+            want = parse_unit(expected)
+            if unit.dimension != want.dimension:
+                hint = ""
+                if c in self._gyro_cols or c in self._accel_cols:
+                    hint = "; rates go in w_*/f_* columns, increments in dtheta_*/dv_* (or map the column as gx..az, whose kind follows the unit)"
+                raise ImuLogError(self.path, f"{where} is declared in {unit.text!r}, {_DIM_TEXT[unit.dimension]}, but it holds "
+                                  f"{_DIM_TEXT[want.dimension]} (unit {expected!r}){hint}", column=c)  # fmt: skip
+            self.units[c] = unit.text
+            if c == "t":
+                self.time_unit = unit
+            elif unit.factor != 1.0:
+                self._factor[c] = unit.factor
+
     def _choose_columns(self, source: Source | None) -> None:
         cols = set(self.columns)
         have = {p: all(c in cols for c in _triplet(p)) for p in ("dtheta", "theta", "dv", "w", "f")}
@@ -309,15 +458,7 @@ class ImuLogReader:
         if self.has_alt_aiding:
             self._needed.append("alt_aiding")
         self._needed.extend(self.truth_columns)
-        self.ignored_columns: tuple[str, ...] = tuple(c for c in self.columns if c not in self._needed)
-
-    def _check_units(self) -> None:
-        for col, declared in self.units.items():
-            if col not in self._needed:
-                continue
-            expected = _unit_of(col)
-            if expected is not None and normalize_unit(declared) != normalize_unit(expected):
-                raise ImuLogError(self.path, f"column {col!r} is declared in {declared!r}, but the format requires {expected!r}", column=col)
+        self.ignored_columns: tuple[str, ...] = tuple(c for c in self.file_columns if self._canon.get(c) not in self._needed)
 
     # -- row reading ---------------------------------------------------------------------
     def _where(self, row: int) -> str:
@@ -332,52 +473,83 @@ class ImuLogReader:
         if self.format == "parquet":
             pf = pq.ParquetFile(self.path)
             try:
-                for b in pf.iter_batches(batch_size=self.chunk_rows, columns=self._needed):
-                    yield start, {c: b.column(c) for c in self._needed}
+                for b in pf.iter_batches(batch_size=self.chunk_rows, columns=[self._file_of[c] for c in self._needed]):
+                    yield start, {c: b.column(self._file_of[c]) for c in self._needed}
                     start += b.num_rows
             except pa.ArrowException as exc:
                 raise ImuLogError(self.path, f"cannot read the Parquet data after {self._where(start)}: {exc}", row=start + 1) from None
             return
-        types = {c: (pa.float64() if c in self._needed else pa.string()) for c in self.columns}
+        needed_files = [self._file_of[c] for c in self._needed]
+        types = {c: (pa.float64() if c in needed_files else pa.string()) for c in self.file_columns}
+        types[self._file_of["t"]] = self._csv_time_type()
         ro = pacsv.ReadOptions(
             skip_rows=self._lines_before_data,
-            column_names=list(self.columns),
-            block_size=max(1 << 16, self.chunk_rows * 16 * len(self.columns)),
+            column_names=list(self.file_columns),
+            block_size=max(1 << 16, self.chunk_rows * 16 * len(self.file_columns)),
             use_threads=True,
         )
         co = pacsv.ConvertOptions(column_types=types, null_values=[""], strings_can_be_null=False,
-                                  include_columns=self._needed)
+                                  include_columns=needed_files, timestamp_parsers=[pacsv.ISO8601])
+        # A blank line inside the data is refused (a row of empty values: a damaged file);
+        # blank lines at the very end (as editors leave them) are dropped below.
         po = pacsv.ParseOptions(ignore_empty_lines=False)
+        trailing = self._trailing_blank_lines()
+        pending: tuple[int, dict[str, pa.Array]] | None = None
         try:
             reader = pacsv.open_csv(self.path, read_options=ro, convert_options=co, parse_options=po)
             for b in reader:
                 # CSV blocks are sized in bytes: cut them to at most chunk_rows rows.
                 for off in range(0, b.num_rows, self.chunk_rows):
                     piece = b.slice(off, self.chunk_rows)
-                    yield start, {c: piece.column(c) for c in self._needed}
+                    if pending is not None:
+                        yield pending
+                    pending = (start, {c: piece.column(self._file_of[c]) for c in self._needed})
                     start += piece.num_rows
         except pa.ArrowInvalid as exc:
             self._diagnose_csv(start, str(exc))
+        if pending is not None:
+            first, cols = pending
+            n = len(next(iter(cols.values())))
+            drop = 0
+            while drop < min(trailing, n) and all(not a[n - 1 - drop].is_valid for a in cols.values()):
+                drop += 1
+            yield first, ({c: a.slice(0, n - drop) for c, a in cols.items()} if drop else cols)
+
+    def _trailing_blank_lines(self) -> int:
+        """Number of blank lines at the end of a CSV file (after the last newline-ended row)."""
+        with self.path.open("rb") as fh:
+            fh.seek(0, 2)
+            size = fh.tell()
+            fh.seek(max(0, size - 4096))
+            tail = fh.read()
+        lines = tail.split(b"\n")
+        if lines and lines[-1].strip() == b"":
+            lines = lines[:-1]  # the newline ending the last line
+        k = 0
+        while k < len(lines) and lines[len(lines) - 1 - k].strip() == b"":
+            k += 1
+        return k
 
     def _diagnose_csv(self, rows_done: int, arrow_message: str) -> None:
         """Finds the first malformed row at or after data row ``rows_done + 1`` (slow path,
         only on failure) and raises an error naming it."""
-        index = {c: i for i, c in enumerate(self.columns)}
-        with self.path.open("r", encoding="utf-8", newline="") as fh:
+        index = {c: i for i, c in enumerate(self.file_columns)}
+        with self.path.open("r", encoding="utf-8-sig", newline="") as fh:
             lines = itertools.islice(fh, self._lines_before_data + rows_done, None)
             for k, line in enumerate(lines):
                 row = rows_done + 1 + k
                 fields = next(csv.reader([line]), [])
-                if len(fields) != len(self.columns):
-                    raise ImuLogError(self.path, f"{self._where(row)} has {len(fields)} fields, the header has {len(self.columns)}: {line.rstrip()!r}", row=row)
+                if len(fields) != len(self.file_columns):
+                    raise ImuLogError(self.path, f"{self._where(row)} has {len(fields)} fields, the header has {len(self.file_columns)}: {line.rstrip()!r}", row=row)
                 for c in self._needed:
-                    v = fields[index[c]]
+                    v = fields[index[self._file_of[c]]]
                     if v == "":
                         continue
                     try:
-                        pa.array([v]).cast(pa.float64())
+                        pa.array([v]).cast(self._csv_time_type() if c == "t" else pa.float64())
                     except pa.ArrowInvalid:
-                        raise ImuLogError(self.path, f"column {c!r} at {self._where(row)}: cannot parse {v!r} as a number", row=row, column=c) from None
+                        what = "an ISO 8601 time" if c == "t" and self.time_unit.iso else "a number"
+                        raise ImuLogError(self.path, f"column {self._file_of[c]!r} at {self._where(row)}: cannot parse {v!r} as {what}", row=row, column=c) from None
         raise ImuLogError(self.path, f"cannot parse the CSV data after {self._where(rows_done)}: {arrow_message}", row=rows_done + 1)
 
     def _numeric(self, start: int, raw: dict[str, pa.Array], epoch_nullable: Sequence[str]) -> dict[str, FloatArray]:
@@ -385,10 +557,17 @@ class ImuLogReader:
         data row 1, and NaN/inf, naming the first offending row and column."""
         out: dict[str, FloatArray] = {}
         first_bad: tuple[int, str, str] | None = None
+        self._t_int = None
         for c in self._needed:
             a = raw[c]
             if isinstance(a, pa.ChunkedArray):
                 a = a.combine_chunks()
+            if c == "t" and (pa.types.is_timestamp(a.type) or pa.types.is_integer(a.type)):
+                # Integer time (ns/us/ms counts, timestamps): intervals exact in int64.
+                factor = 1e-9 if pa.types.is_timestamp(a.type) else self.time_unit.factor
+                ints = a.cast(pa.timestamp("ns", tz=a.type.tz)).cast(pa.int64()) if pa.types.is_timestamp(a.type) else a.cast(pa.int64())
+                self._t_int = (ints.fill_null(0).to_numpy(zero_copy_only=False), factor)
+                a = pa.array(self._t_int[0].astype(np.float64) * factor, mask=~ints.is_valid().to_numpy(zero_copy_only=False))
             if pa.types.is_null(a.type):
                 a = pa.nulls(len(a), pa.float64())
             elif not pa.types.is_float64(a.type):
@@ -412,11 +591,34 @@ class ImuLogReader:
                 i = int(np.argmin(fin)) + (0 if check is vals else 1)
                 if first_bad is None or start + i + 1 < first_bad[0]:
                     first_bad = (start + i + 1, c, f"is {_num(vals[i])}; values must be finite")
+            if c == "t" and self._t_int is None:
+                # Float time: its resolution limits every interval (Unix seconds: 2.4e-7 s).
+                self.time_resolution = max(self.time_resolution, float(np.spacing(np.max(np.abs(vals)))) * self.time_unit.factor if len(vals) else 0.0)
+                if self.time_unit.factor != 1.0:
+                    vals = vals * self.time_unit.factor
+            elif c == "t" and self._t_int is not None:
+                self.time_resolution = max(self.time_resolution, self._t_int[1])
+            elif c in self._factor:
+                vals = vals * self._factor[c]
             out[c] = vals
         if first_bad is not None:
             row, c, what = first_bad
-            raise ImuLogError(self.path, f"column {c!r} at {self._where(row)} {what}", row=row, column=c)
+            raise ImuLogError(self.path, f"column {self._file_of.get(c, c)!r} at {self._where(row)} {what}", row=row, column=c)
         return out
+
+    def _csv_time_type(self) -> pa.DataType:
+        """Arrow type of the CSV time column: timestamps for ISO 8601 text (declared ``iso`` or
+        recognised in data row 1), int64 for integer counts of ms/us/ns, else float64."""
+        first = self._first_values.get(self._file_of["t"], "").strip()
+        looks_iso = bool(_ISO_RE.match(first))
+        if self.time_unit.iso or looks_iso:
+            if not self.time_unit.iso:
+                self.time_unit = parse_unit("iso")
+                self.units["t"] = "iso"
+            return pa.timestamp("ns", tz="UTC") if _TZ_RE.search(first) else pa.timestamp("ns")
+        if self.time_unit.factor < 1.0 and re.fullmatch(r"[-+]?\d+", first):
+            return pa.int64()
+        return pa.float64()
 
     def _check_epoch_row(self, cols: dict[str, FloatArray]) -> None:
         if self.source != "increments":
@@ -434,9 +636,16 @@ class ImuLogReader:
 
     def _check_time(self, start: int, t_prev: float | None, t: FloatArray) -> FloatArray:
         """dt of every row of the batch (against the previous row); refuses non-increasing time
-        and gaps. Returns dt aligned with ``t`` (NaN for data row 1)."""
+        and gaps. Returns dt aligned with ``t`` (NaN for data row 1). Integer time gives
+        intervals exact to the count."""
         full = t if t_prev is None else np.concatenate(([t_prev], t))
         dt = np.diff(full)
+        if self._t_int is not None:
+            ints, factor = self._t_int
+            ifull = ints if self._t_prev_int is None else np.concatenate(([self._t_prev_int], ints))
+            if len(ifull) == len(full):
+                dt = np.diff(ifull).astype(np.float64) * factor
+            self._t_prev_int = int(ints[-1]) if len(ints) else self._t_prev_int
         offset = 2 if t_prev is None else 1  # data row (1-based) of dt[0] minus start
         bad = ~(dt > 0.0)
         if bad.any():
@@ -470,6 +679,7 @@ class ImuLogReader:
 
     def __iter__(self) -> Iterator[ImuChunk]:
         self._nominal_dt = None
+        self._t_prev_int: int | None = None
         k = self.subsamples
         epoch_nullable = [*self._gyro_cols, *self._accel_cols] if self.source == "increments" else []
         if self.has_alt_aiding:
@@ -492,6 +702,9 @@ class ImuLogReader:
             t_prev = float(cols["t"][-1])
             g = np.column_stack([cols[c] for c in self._gyro_cols])
             a = np.column_stack([cols[c] for c in self._accel_cols])
+            if self.c_bs is not None:  # v_b = c_bs v_s for every triad (and sub-sample)
+                g = (g.reshape(-1, 3) @ self.c_bs.T).reshape(g.shape)
+                a = (a.reshape(-1, 3) @ self.c_bs.T).reshape(a.shape)
             chunk = ImuChunk(first_row=start + (2 if start == 0 else 1), t=t_end, dt=dt[sl])
             if self.source == "increments":
                 g, a = g[sl], a[sl]

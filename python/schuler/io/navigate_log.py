@@ -12,7 +12,7 @@ import json
 import math
 import time
 import tomllib
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -23,6 +23,7 @@ from schuler._validate import FloatArray
 from schuler.attitude import quat_conjugate, quat_from_euler, quat_multiply, rotvec_from_quat
 from schuler.earth import check_alt, lla_to_ned
 from schuler.io.imu_log import ImuChunk, ImuLogReader, Source
+from schuler.io.physics_check import PhysicsCheck, check_log_physics, require_physics
 from schuler.io.solution import SolutionWriter
 
 __all__ = ["InitialState", "NavigationSummary", "load_initial_state", "navigate_log"]
@@ -96,6 +97,8 @@ class NavigationSummary:
     final_velocity_error: float | None = None
     final_attitude_error: float | None = None
     max_horizontal_error: float | None = None
+    physics: PhysicsCheck | None = None
+    physics_enforced: bool = True
 
     @property
     def duration(self) -> float:
@@ -128,6 +131,10 @@ def navigate_log(
     chunk_rows: int = 65_536,
     progress: Callable[[float, int], None] | None = None,
     keep_partial: bool = False,
+    columns: Mapping[str, str] | None = None,
+    units: Mapping[str, str] | None = None,
+    axes: Any = None,
+    physics_check: bool = True,
 ) -> NavigationSummary:
     """Navigates the log at ``imu_path`` and writes the solution to ``out_path``.
 
@@ -147,7 +154,8 @@ def navigate_log(
     wall0 = time.perf_counter()
     if Path(out_path).resolve() == Path(imu_path).resolve():
         raise ValueError(f"the solution file must differ from the IMU log, got {out_path} for both")
-    reader = ImuLogReader(imu_path, source=source, subsamples=subsamples, allow_gaps=allow_gaps, chunk_rows=chunk_rows)
+    reader = ImuLogReader(imu_path, source=source, subsamples=subsamples, allow_gaps=allow_gaps, chunk_rows=chunk_rows,
+                          columns=columns, units=units, axes=axes)
     if output_every < 1:
         raise ValueError(f"`output_every` must be >= 1, got {output_every}")
     epoch = reader.read_epoch()
@@ -159,13 +167,19 @@ def navigate_log(
                             epoch["roll"], epoch["pitch"], epoch["yaw"])
     if init is None:
         raise ValueError("an initial state is required (init=..., or init_from_truth=True)")
+    from schuler.attitude import dcm_from_quat
     from schuler.strapdown import Navigator, increments_from_rates
+
+    check = check_log_physics(reader, lat=init.lat, alt=init.alt, c_nb=np.asarray(dcm_from_quat(init.q_nb())), v_n=init.v_n)
+    if physics_check:
+        require_physics(check, reader.path)
 
     aided = reader.has_alt_aiding and use_alt_aiding
     q0 = init.q_nb()
     nav = Navigator(lat=init.lat, lon=init.lon, alt=init.alt, v_n=np.asarray(init.v_n), q_nb=q0, frame=frame,
                     coning=coning, subsamples=subsamples, altimeter_tau=altimeter_tau if aided else None)
-    summary = NavigationSummary(t_start=epoch["t"], source=reader.source, alt_aiding=aided, ignored_columns=reader.ignored_columns)
+    summary = NavigationSummary(t_start=epoch["t"], source=reader.source, alt_aiding=aided, ignored_columns=reader.ignored_columns,
+                                physics=check, physics_enforced=physics_check)
     comments = (
         f"schuler navigate {reader.path.name}: frame={frame}, coning={coning}, subsamples={subsamples}, "
         f"source={reader.source}, vertical={'altimeter tau=' + repr(altimeter_tau) + ' s' if aided else 'free'}, output_every={output_every}",
@@ -173,7 +187,9 @@ def navigate_log(
     metadata = {
         "schuler.navigate.options": json.dumps({"frame": frame, "coning": coning, "subsamples": subsamples, "source": reader.source,
                                                 "vertical": "altimeter" if aided else "free", "altimeter_tau": altimeter_tau if aided else None,
-                                                "output_every": output_every, "allow_gaps": allow_gaps, "imu_log": str(reader.path)}),
+                                                "output_every": output_every, "allow_gaps": allow_gaps, "imu_log": str(reader.path),
+                                                "columns": reader.column_map, "units": reader.units,
+                                                "axes": None if reader.c_bs is None else reader.c_bs.tolist(), "physics_check": physics_check}),
         "schuler.navigate.init": json.dumps({"t": epoch["t"], "lat_deg": math.degrees(init.lat), "lon_deg": math.degrees(init.lon),
                                              "alt": init.alt, "v_n": list(init.v_n), "roll_deg": math.degrees(init.roll),
                                              "pitch_deg": math.degrees(init.pitch), "yaw_deg": math.degrees(init.yaw),
