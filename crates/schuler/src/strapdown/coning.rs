@@ -105,6 +105,18 @@ impl Coning {
         })
     }
 
+    /// The name [`Coning::parse`] reads (what users type; messages use it, never the Rust name).
+    pub fn name(self) -> &'static str {
+        match self {
+            Coning::None => "none",
+            Coning::OnePrevious => "one_previous",
+            Coning::TwoSample => "two_sample",
+            Coning::ThreeSample => "three_sample",
+            Coning::FourSample => "four_sample",
+            Coning::Exact => "exact",
+        }
+    }
+
     /// Checks that `subsamples` (sub-intervals per update) suits the algorithm: 1 or 2 for
     /// `TwoSample`, exactly 3 / 4 for `ThreeSample` / `FourSample`, 1..=[`MAX_SUBSAMPLES`]
     /// otherwise.
@@ -122,7 +134,8 @@ impl Coning {
             Err(Error::OutOfRange {
                 arg: "subsamples",
                 message: format!(
-                    "{self:?} needs {} sub-samples per interval, got {subsamples}",
+                    "coning {:?} needs {} sub-samples per interval, got {subsamples}",
+                    self.name(),
                     match self {
                         Coning::TwoSample => "1 (with the previous interval) or 2".to_string(),
                         Coning::ThreeSample => "3".to_string(),
@@ -392,6 +405,17 @@ mod tests {
             s += wgt * (dcm_from_rotvec(&(w * (i as f64 * h))) * f);
         }
         s * h / 3.0
+    }
+
+    /// Issue 8: the sub-sample error showed the Rust name `ThreeSample`; messages use the name
+    /// users type, and every name parses back to its algorithm.
+    #[test]
+    fn subsample_error_showed_internal_enum_name() {
+        let err = Coning::ThreeSample.check_subsamples(1).unwrap_err().to_string();
+        assert!(err.contains("\"three_sample\"") && !err.contains("ThreeSample"), "{err}");
+        for c in [Coning::None, Coning::OnePrevious, Coning::TwoSample, Coning::ThreeSample, Coning::FourSample, Coning::Exact] {
+            assert_eq!(Coning::parse(c.name()).unwrap(), c);
+        }
     }
 
     /// Constant rates: the closed forms (any algorithm but `None`) match `∫ exp([α×]) f` to the
