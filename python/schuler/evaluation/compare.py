@@ -109,7 +109,7 @@ def track(value: Any, *, name: str = "track") -> Track:
     if isinstance(value, Track):
         name = value.name
         get: Any = lambda k: getattr(value, k)  # noqa: E731
-        extra = {"kind": value.kind, "comments": value.comments, "metadata": value.metadata}
+        extra: dict[str, Any] = {"kind": value.kind, "comments": value.comments, "metadata": value.metadata}
     elif isinstance(value, Mapping):
         get = value.get
         extra = {}
@@ -318,9 +318,9 @@ def cep_normal(sigma_major: float, sigma_minor: float) -> float:
     evaluated by 96-point Gauss-Legendre and solved for P = 1/2 by bisection (to 1e-12
     relative). Limits: σ₂ = σ₁ = σ gives ``σ √(2 ln 2)`` (:func:`schuler.performance.cep_isotropic`),
     σ₂ = 0 gives ``σ₁ Φ⁻¹(3/4) = 0.6744897 σ₁``. The 0.5887 (σ₁ + σ₂) rule of
-    :func:`schuler.performance.cep_gaussian` is within about 3 % of this for σ₂/σ₁ ≥ 0.3 and
-    13 % high at σ₂ = 0."""
-    from scipy.special import erf
+    :func:`schuler.performance.cep_gaussian` is within 2.1 % of this for σ₂/σ₁ ≥ 0.2
+    (2.1 % high at 0.3) and 12.7 % low at σ₂ = 0 (5 % low at 0.1)."""
+    from scipy.special import erf  # type: ignore[import-untyped]
 
     s1, s2 = float(sigma_major), float(sigma_minor)
     if not (math.isfinite(s1) and math.isfinite(s2)) or s2 < 0 or s1 < s2:
@@ -591,13 +591,13 @@ def _file_notes(path: Path) -> tuple[tuple[str, ...], dict[str, str]]:
         import pyarrow.parquet as pq  # type: ignore[import-untyped]
 
         raw = pq.read_schema(path).metadata or {}
-        meta = {}
+        found: dict[str, str] = {}
         for k, v in raw.items():
             key = k.decode("utf-8", "replace")
             if key == PARQUET_UNITS_KEY or key.startswith("ARROW:") or key == "pandas":
                 continue
-            meta[key] = v.decode("utf-8", "replace")
-        return (), meta
+            found[key] = v.decode("utf-8", "replace")
+        return (), found
     pre = read_csv_preamble(path)
     if pre is None:
         return (), {}
@@ -627,6 +627,47 @@ def _unit_ok(units: Mapping[str, str], col: str, expected: str, path: Path) -> N
         raise ValueError(f"{path}: column {col!r} is declared in {u!r}, but {expected!r} is expected")
 
 
+#: Every column :func:`read_track` may use; the others are not loaded.
+_TRACK_COLUMNS = ("t", "lat", "lon", "lat_deg", "lon_deg", "alt", "v_n", "v_e", "v_d", "q0", "q1", "q2", "q3",
+                  "roll", "pitch", "yaw", "roll_deg", "pitch_deg", "yaw_deg")  # fmt: skip
+
+
+def _read_columns(path: Path) -> tuple[dict[str, np.ndarray[Any, Any]], dict[str, str]]:
+    """The :data:`_TRACK_COLUMNS` present in a CSV/Parquet table (nulls as NaN) and the declared
+    units: a truth log's IMU columns are not loaded (a 1 h 100 Hz ``schuler trajectory`` file
+    has 38 columns, 19 of them used)."""
+    import pyarrow as pa  # type: ignore[import-untyped]
+    import pyarrow.csv as pacsv  # type: ignore[import-untyped]
+    import pyarrow.parquet as pq  # type: ignore[import-untyped]
+
+    from schuler.io._tables import file_format, parquet_units, read_csv_preamble
+
+    if file_format(path) == "parquet":
+        schema = pq.read_schema(path)
+        wanted = [c for c in schema.names if c in _TRACK_COLUMNS]
+        table = pq.read_table(path, columns=wanted)
+        units = parquet_units(schema)
+    else:
+        pre = read_csv_preamble(path)
+        if pre is None:
+            raise ValueError(f"{path} is empty")
+        wanted = [c for c in pre.columns if c in _TRACK_COLUMNS]
+        table = pacsv.read_csv(
+            path,
+            read_options=pacsv.ReadOptions(skip_rows=pre.lines_before_data, column_names=list(pre.columns)),
+            convert_options=pacsv.ConvertOptions(include_columns=wanted, null_values=[""], strings_can_be_null=False),
+        )
+        units = pre.units
+    out: dict[str, np.ndarray[Any, Any]] = {}
+    for name in table.column_names:
+        col = table.column(name)
+        if pa.types.is_floating(col.type) or pa.types.is_integer(col.type):
+            out[name] = col.cast(pa.float64()).fill_null(np.nan).to_numpy()
+        else:
+            out[name] = np.asarray(col.to_pylist(), dtype=object)
+    return out, units
+
+
 def read_track(path: str | Path) -> Track:
     """Reads a CSV/Parquet file into a :class:`Track`, whichever of these it is:
 
@@ -639,10 +680,8 @@ def read_track(path: str | Path) -> Track:
     Position is required; velocity if all three columns are there; attitude from ``q0..q3``,
     else from the Euler angles (rad, or ``*_deg``). ``lat``/``lon`` in rad are used when both
     spellings are present. Declared units are checked. Messages name the file."""
-    from schuler.io._tables import read_table
-
     p = Path(path)
-    cols, units = read_table(p)
+    cols, units = _read_columns(p)
     comments, meta = _file_notes(p)
 
     def col(name: str, unit: str) -> FloatArray:
@@ -657,7 +696,7 @@ def read_track(path: str | Path) -> Track:
         return a
 
     if "t" not in cols:
-        raise ValueError(f"{p}: missing column 't' (time, s); the file has {list(cols)}")
+        raise ValueError(f"{p}: missing column 't' (time, s); track columns found: {list(cols)}")
     if all(c in cols for c in ("lat", "lon")):
         lat, lon = col("lat", "rad"), col("lon", "rad")
         kind = "truth"
@@ -665,9 +704,9 @@ def read_track(path: str | Path) -> Track:
         lat, lon = np.radians(col("lat_deg", "deg")), np.radians(col("lon_deg", "deg"))
         kind = "solution" if "roll_deg" in cols or "q0" in cols else "track"
     else:
-        raise ValueError(f"{p}: missing position columns: need lat, lon (rad) or lat_deg, lon_deg (deg), and alt (m); the file has {list(cols)}")
+        raise ValueError(f"{p}: missing position columns: need lat, lon (rad) or lat_deg, lon_deg (deg), and alt (m); track columns found: {list(cols)}")
     if "alt" not in cols:
-        raise ValueError(f"{p}: missing column 'alt' (height above the WGS84 ellipsoid, m); the file has {list(cols)}")
+        raise ValueError(f"{p}: missing column 'alt' (height above the WGS84 ellipsoid, m); track columns found: {list(cols)}")
     alt = col("alt", "m")
     vel_cols = ("v_n", "v_e", "v_d")
     v_n = np.column_stack([col(c, "m/s") for c in vel_cols]) if all(c in cols for c in vel_cols) else None
