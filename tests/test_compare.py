@@ -323,7 +323,7 @@ def test_cli_writes_the_plot_and_the_statistics(tmp_path: Path, figure8: tr.ImuD
     assert float(drift.split(",")[-1]) == pytest.approx(C_M_H, rel=1e-6)
     code, text = _run(["compare", str(sol_path), str(ref_path), "--json", "--every", "400"])
     assert code == 0, text
-    doc = json.loads(text)
+    doc = json.loads(text, parse_constant=lambda c: pytest.fail(f"non-standard JSON constant {c}"))
     assert doc["used"] == 12001 and {r["window"] for r in doc["stats"]} == {"all", "0:400", "400:800", "800:1200"}
 
 
@@ -334,6 +334,10 @@ def test_cli_refusals_are_one_line_with_exit_code_2(tmp_path: Path, figure8: tr.
     assert code == 2 and "--plot: must end in .png" in text
     code, text = _run(["compare", str(sol_path), str(ref_path), "--window", "600"])
     assert code == 2 and "--window: must read START:END" in text
+    code, text = _run(["compare", str(sol_path), str(ref_path), "--window", "0:600", "--every", "60"])
+    assert code == 2 and "--every: give --window or --every, not both" in text
+    code, text = _run(["compare", str(sol_path), str(ref_path), "--window", "5000:6000"])
+    assert code == 2 and "the window 5000:6000 s holds no reference epoch" in text
     late = write_solution(tmp_path / "late.csv", t=sol["t"] + 1e4, lat=sol["lat"], lon=sol["lon"], alt=sol["alt"], v_n=sol["v_n"], q_nb=sol["q_nb"])
     code, text = _run(["compare", str(late), str(ref_path), "--plot", str(tmp_path / "e.png")])
     assert code == 2 and "no common time span" in text and "late.csv" in text and "truth.csv" in text

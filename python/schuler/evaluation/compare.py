@@ -285,13 +285,14 @@ class CompareResult:
                 for r in rows:
                     w.writerow({k: ("" if r[k] is None else (repr(r[k]) if isinstance(r[k], float) else r[k])) for k in cols})
         elif suffix == ".json":
-            p.write_text(json.dumps(self.summary(), indent=2, allow_nan=True) + "\n", encoding="utf-8")
+            p.write_text(json.dumps(self.summary(), indent=2) + "\n", encoding="utf-8")
         else:
             raise ValueError(f"`path` must end in .csv or .json, got {p.name!r}")
         return p
 
     def summary(self) -> dict[str, Any]:
-        """A JSON-able summary: tracks, epoch counts, time origin, and the statistic records."""
+        """A JSON-able summary: tracks, epoch counts, time origin, and the statistic records
+        (NaN, e.g. a rate over one epoch, as None, so that the JSON is standard)."""
 
         def info(tr: Track) -> dict[str, Any]:
             return {"name": tr.name, "kind": tr.kind, "rows": len(tr), "t_start": float(tr.t[0]), "t_end": float(tr.t[-1]),
@@ -303,7 +304,7 @@ class CompareResult:
             "reference_epochs": self.n_reference, "used": self.n_used, "outside_solution_span": self.n_outside,
             "in_solution_gaps": self.n_in_gaps, "off_solution_epochs": self.n_off_epochs, "max_gap_s": self.max_gap,
             "sign": "solution minus reference; position and velocity in the reference's local NED",
-            "stats": self.records(),
+            "stats": [{k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in r.items()} for r in self.records()],
         }  # fmt: skip
 
 
