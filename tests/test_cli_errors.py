@@ -23,7 +23,7 @@ INIT = ["--init-lat-deg", "45", "--init-lon-deg", "7", "--init-alt", "100"]
 
 
 def _run(args: list[str]) -> tuple[int, str]:
-    r = CliRunner().invoke(main, args, terminal_width=200)
+    r = CliRunner(env={"COLUMNS": "400"}).invoke(main, args, terminal_width=400)  # rich tables unwrapped
     return r.exit_code, r.output
 
 
@@ -149,3 +149,66 @@ def test_output_files_record_version_date_and_command(tmp_path: Path, suffix: st
     init = json.loads(meta["schuler.navigate.init"])
     assert init["lat_deg"] == 45.0 and init["yaw_deg"] == pytest.approx(30.0, abs=1e-12)
     assert json.loads(meta["schuler.navigate.options"])["frame"] == "ned"
+
+
+def _biased_rest_log(path: Path, *, n: int, dt: float, bias_d: float) -> Path:
+    lat, alt = math.radians(45.0), 100.0
+    w_b, f_b = earth_rate_n(lat), -gravity_n(lat, alt) + np.array([0.0, 0.0, bias_d])  # level, yaw 0: b = n
+    t = np.arange(n + 1) * dt
+    return write_imu_log(path, t=t, theta_b=np.tile(w_b * dt, (n, 1)), dv_b=np.tile(f_b * dt, (n, 1)))
+
+
+def test_free_vertical_channel_ran_without_a_word(tmp_path: Path) -> None:
+    # A 1e-4 m/s^2 down accelerometer bias at rest over 600 s at 10 Hz.
+    n, dt, bias = 6000, 0.1, 1e-4
+    log = _biased_rest_log(tmp_path / "b.csv", n=n, dt=dt, bias_d=bias)
+    free, hold = tmp_path / "free.csv", tmp_path / "hold.csv"
+    r = CliRunner().invoke(main, ["navigate", str(log), *INIT, "--out", str(free)], terminal_width=200)
+    assert r.exit_code == 0, r.output
+    assert "warning: the vertical channel was free" in r.output
+    # Closed form of the free channel: dh'' = k^2 dh - bias with k^2 = -d|g|/dh of the model
+    # (central difference of schuler.earth.gravity_n), so dh = -(bias/k^2)(cosh(k t) - 1).
+    lat = math.radians(45.0)
+    k2 = -(float(gravity_n(lat, 110.0)[2]) - float(gravity_n(lat, 90.0)[2])) / 20.0
+    t_end = n * dt
+    expect = -(bias / k2) * (math.cosh(math.sqrt(k2) * t_end) - 1.0)
+    dh_free = read_solution(free)["alt"][-1] - 100.0
+    assert dh_free == pytest.approx(expect, rel=0.01)  # -20.6 m
+    r = CliRunner().invoke(main, ["navigate", str(log), *INIT, "--out", str(hold), "--altitude", "hold"], terminal_width=200)
+    assert r.exit_code == 0 and "warning" not in r.output, r.output
+    dh_hold = read_solution(hold)["alt"][-1] - 100.0
+    assert abs(dh_hold) < abs(expect) / 20.0
+    # An altimeter file reading the initial height is the same loop as holding it, bit for bit.
+    alt_file = tmp_path / "alt.csv"
+    alt_file.write_text("t,alt\n-1.0,100.0\n1000.0,100.0\n")
+    via_file = tmp_path / "file.csv"
+    code, text = _run(["navigate", str(log), *INIT, "--out", str(via_file), "--altimeter", str(alt_file)])
+    assert code == 0, text
+    np.testing.assert_array_equal(read_solution(via_file)["alt"], read_solution(hold)["alt"])
+    short = tmp_path / "short.csv"
+    short.write_text("t,alt\n0.0,100.0\n10.0,100.0\n")
+    _one_line_error(*_run(["navigate", str(log), *INIT, "--out", str(via_file), "--altimeter", str(short)]), "must cover the whole log")
+    _one_line_error(*_run(["navigate", str(log), *INIT, "--out", str(via_file), "--altitude", "column"]), "no alt_aiding column")
+
+
+def test_flagged_samples_were_navigated_without_a_word(tmp_path: Path) -> None:
+    lat, alt, dt, n = math.radians(45.0), 100.0, 0.01, 1000
+    w_b, f_b = earth_rate_n(lat), -gravity_n(lat, alt)
+    theta, dv = np.tile(w_b * dt, (n, 1)), np.tile(f_b * dt, (n, 1))
+    theta[299:309], dv[299:309] = 0.0, 0.0  # a 0.1 s dropout: data rows 301..310 (row 1 is the epoch)
+    theta[599, 2] = 8.0 * dt  # one yaw-gyro interval at a range of 8 rad/s (clipped), data row 601: no tilt
+    flags = np.zeros(n + 1, dtype=np.uint8)
+    flags[300:310] = 1  # FLAG_DROPPED on the rows of the dropout
+    log = write_imu_log(tmp_path / "f.csv", t=np.arange(n + 1) * dt, theta_b=theta, dv_b=dv, extra={"flags_gyro0": flags})
+    out = tmp_path / "o.csv"
+    code, text = _run(["navigate", str(log), *INIT, "--out", str(out), "--range", "gyro=8rad/s,accel=16g"])
+    assert code == 0, text
+    assert "11 intervals (dropped 10, gyro at its range 1), first at data row 301" in text, text
+    # Not bridged, the dropout loses 0.1 s of the reaction to gravity: v_d = g * 0.1 s.
+    g = float(np.linalg.norm(gravity_n(lat, alt)))
+    assert read_solution(out)["v_d"][-1] == pytest.approx(g * 0.1, rel=2e-2)
+    code, text = _run(["navigate", str(log), *INIT, "--out", str(out), "--range", "gyro=8rad/s", "--bridge-flagged"])
+    assert code == 0 and "bridged 11" in text, text
+    sol = read_solution(out)
+    assert np.max(np.abs([sol["v_n"][-1], sol["v_e"][-1], sol["v_d"][-1]])) < 1e-9  # held intervals are exact at rest
+    _one_line_error(*_run(["navigate", str(log), *INIT, "--out", str(out), "--range", "gyro=8g"]), "--range", "angular rate")

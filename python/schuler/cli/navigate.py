@@ -42,7 +42,12 @@ _CONING = ("none", "one_previous", "two_sample", "three_sample", "four_sample", 
               help="Input columns to use when the log has both [default: increments].")
 @click.option("--altimeter-tau", "altimeter_tau_s", type=float, default=100.0, show_default=True,
               help="Time constant of the altimeter loop damping the vertical channel (used with an alt_aiding column), s.")
-@click.option("--no-alt-aiding", is_flag=True, help="Ignore an alt_aiding column (free, unstable vertical channel).")
+@click.option("--altitude", type=click.Choice(["auto", "free", "hold", "column"]), default="auto", show_default=True,
+              help="Vertical channel: column = damp it with the alt_aiding column (or --altimeter FILE), hold = with the initial height, "
+                   "free = undamped (unstable, error e-folds every 570 s), auto = column if there is one, else free (with a warning).")
+@click.option("--altimeter", "altimeter_file", type=click.Path(exists=True, dir_okay=False, path_type=Path),
+              help="Altimeter table (CSV/Parquet: t s, alt m above the WGS84 ellipsoid, the log's time base), interpolated to the IMU times.")
+@click.option("--no-alt-aiding", is_flag=True, help="Ignore an alt_aiding column (same as --altitude free).")
 @click.option("--allow-gaps", is_flag=True, help="Accept time steps longer than 1.5 x the nominal interval.")
 @click.option("--output-every", type=click.IntRange(min=1), default=1, show_default=True, help="Write every N-th interval (decimation).")
 @click.option("--no-quaternion", is_flag=True, help="Leave out the q0..q3 columns.")
@@ -57,15 +62,20 @@ _CONING = ("none", "one_previous", "two_sample", "three_sample", "four_sample", 
                    "or a 3x3 rotation c_bs 'a,b,c;d,e,f;g,h,i' (v_b = c_bs v_s). Default FRD (forward-right-down).")
 @click.option("--no-physics-check", is_flag=True,
               help="Navigate even if the log contradicts physics at rest (specific force = gravity, rate = earth rate + bias).")
+@click.option("--range", "range_spec", metavar="RANGES",
+              help="Sensor ranges for saturation: e.g. 'gyro=450deg/s,accel=16g'; intervals at 99.9 %% of a range are reported (and bridged with --bridge-flagged).")
+@click.option("--bridge-flagged", is_flag=True,
+              help="Replace the increments of flagged (flags_* columns) and saturated intervals by the last good interval's.")
 @click.option("--keep-partial", is_flag=True,
               help="If navigation fails or is interrupted, keep the rows computed so far as NAME.partial.SUFFIX (a previous --out file is always kept).")
 @click.option("--chunk-rows", type=click.IntRange(min=2), default=65_536, show_default=True, help="Rows read and integrated per chunk.")
 def navigate(imu_file: Path, out_path: Path, init_file: Path | None, init_from_truth: bool, init_lat_deg: float | None,
              init_lon_deg: float | None, init_alt_m: float | None, init_v_n_mps: float | None, init_v_e_mps: float | None,
              init_v_d_mps: float | None, init_roll_deg: float | None, init_pitch_deg: float | None, init_yaw_deg: float | None,
-             frame: str, coning: str, subsamples: int, source: str | None, altimeter_tau_s: float, no_alt_aiding: bool,
+             frame: str, coning: str, subsamples: int, source: str | None, altimeter_tau_s: float, altitude: str,
+             altimeter_file: Path | None, no_alt_aiding: bool,
              allow_gaps: bool, output_every: int, no_quaternion: bool, columns_spec: str | None, units_spec: str | None, axes_spec: str | None,
-             no_physics_check: bool, keep_partial: bool, chunk_rows: int) -> None:
+             no_physics_check: bool, range_spec: str | None, bridge_flagged: bool, keep_partial: bool, chunk_rows: int) -> None:
     """Integrate the IMU log IMU_FILE (CSV or Parquet: t in s, increments dtheta_* rad / dv_* m/s
     or rates w_* rad/s / f_* m/s^2, body axes forward-right-down; see docs/file_formats.md) from
     an initial state and write the navigation solution to --out."""
@@ -119,12 +129,40 @@ def navigate(imu_file: Path, out_path: Path, init_file: Path | None, init_from_t
                 subsamples=subsamples, source=source, use_alt_aiding=not no_alt_aiding, altimeter_tau=altimeter_tau_s,  # type: ignore[arg-type]
                 allow_gaps=allow_gaps, output_every=output_every, quaternion=not no_quaternion, chunk_rows=chunk_rows, keep_partial=keep_partial,
                 columns=parse_pairs(columns_spec, param='--columns'), units=parse_pairs(units_spec, param='--units'), axes=axes_spec,
-                physics_check=not no_physics_check,
+                bridge_flagged=bridge_flagged, **_ranges(range_spec),
+                physics_check=not no_physics_check, altitude="free" if no_alt_aiding else altitude, altimeter_file=altimeter_file,
                 progress=update,
             )  # fmt: skip
     except (ImuLogError, ValueError) as exc:
         raise fail(exc) from None
+    if summary.vertical == "free":
+        click.echo("warning: the vertical channel was free (no altimeter): its error grows as e^(t/570 s); "
+                   "give --altitude hold, an alt_aiding column or --altimeter FILE", err=True)  # fmt: skip
     _print_navigation_summary(summary, imu_file, out_path)
+
+
+def _ranges(spec: str | None) -> dict[str, float]:
+    """``--range gyro=450deg/s,accel=16g`` -> ``{"range_gyro": rad/s, "range_accel": m/s^2}``."""
+    import re
+
+    from schuler.io.units import parse_unit
+
+    out: dict[str, float] = {}
+    for key, text in (parse_pairs(spec, param="--range") or {}).items():
+        if key not in ("gyro", "accel"):
+            raise fail(f"ranges are given for gyro and accel, got {key!r}", param="--range")
+        m = re.fullmatch(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*\*?\s*(.+)", text)
+        try:
+            if m is None:
+                raise ValueError(f"{text!r} is not a number with a unit (e.g. 450deg/s, 16g)")
+            u = parse_unit(f"{m.group(1)}*{m.group(2)}", what=f"range {key}")
+        except ValueError as exc:
+            raise fail(exc, param="--range") from None
+        want = "rate" if key == "gyro" else "accel"
+        if u.dimension != want or u.factor <= 0:
+            raise fail(f"the {key} range must be a positive {'angular rate' if key == 'gyro' else 'specific force'}, got {text!r}", param="--range")
+        out[f"range_{key}"] = u.factor
+    return out
 
 
 @contextlib.contextmanager
@@ -167,7 +205,7 @@ def _print_navigation_summary(summary: Any, imu_file: Path, out_path: Path) -> N
     table.add_column("value", justify="right")
     rate = summary.intervals / summary.duration if summary.duration > 0 else float("nan")
     rows: list[tuple[str, str]] = [
-        ("input", f"{summary.source}" + (", altimeter-aided vertical" if summary.alt_aiding else ", free vertical channel")),
+        ("input", f"{summary.source}, vertical channel: {summary.vertical}"),
         ("duration, s", f"{summary.duration:.6f}"),
         ("intervals (samples)", f"{summary.intervals}"),
         ("mean sample rate, Hz", f"{rate:.6g}"),
@@ -178,6 +216,7 @@ def _print_navigation_summary(summary: Any, imu_file: Path, out_path: Path) -> N
         ("final v_n, v_e, v_d, m/s", ", ".join(f"{x:+.6f}" for x in f["v_n"])),
         ("final roll_deg, pitch_deg, yaw_deg", ", ".join(f"{math.degrees(f[k]):+.6f}" for k in ("roll", "pitch", "yaw"))),
     ]
+    rows.append(("flagged or saturated intervals", summary.flagged.text()))
     pc = summary.physics
     if pc is not None:
         if pc.checked and pc.t_static is not None:

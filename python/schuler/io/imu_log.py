@@ -187,6 +187,8 @@ class ImuChunk:
     f_ib_b: FloatArray | None = None
     alt_aiding: FloatArray | None = None
     truth: dict[str, FloatArray] = field(default_factory=dict)
+    flags: dict[str, Any] = field(default_factory=dict)
+    """Status bits (uint8, ``schuler.imu.FLAG_*``) of each ``flags_*`` column at each interval end."""
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
@@ -454,7 +456,9 @@ class ImuLogReader:
             self._accel_cols = _triplet("f")
         self.has_alt_aiding = "alt_aiding" in cols
         self.truth_columns: tuple[str, ...] = tuple(c for c in TRUTH_COLUMNS if c in cols)
-        self._needed = ["t", *self._gyro_cols, *self._accel_cols]
+        # Per-sensor status bits (schuler.imu.FLAG_*), as `schuler imu simulate` writes them.
+        self.flag_columns: tuple[str, ...] = tuple(c for c in self.columns if c.startswith("flags_"))
+        self._needed = ["t", *self._gyro_cols, *self._accel_cols, *self.flag_columns]
         if self.has_alt_aiding:
             self._needed.append("alt_aiding")
         self._needed.extend(self.truth_columns)
@@ -718,6 +722,7 @@ class ImuLogReader:
             if self.has_alt_aiding:
                 chunk.alt_aiding = cols["alt_aiding"][sl]
             chunk.truth = {c: cols[c][sl] for c in self.truth_columns}
+            chunk.flags = {c: cols[c][sl].astype(np.uint8) for c in self.flag_columns}
             if start == 0:
                 self.epoch = {"t": float(cols["t"][0]), **{c: float(cols[c][0]) for c in self.truth_columns}}
             if len(chunk):

@@ -23,6 +23,7 @@ from schuler._validate import FloatArray
 from schuler.attitude import quat_conjugate, quat_from_euler, quat_multiply, rotvec_from_quat
 from schuler.earth import check_alt, lla_to_ned
 from schuler.io.imu_log import ImuChunk, ImuLogReader, Source
+from schuler.io.flagged import FlaggedSamples, FlagReport
 from schuler.io.physics_check import PhysicsCheck, check_log_physics, require_physics
 from schuler.io.solution import SolutionWriter
 
@@ -97,6 +98,8 @@ class NavigationSummary:
     final_velocity_error: float | None = None
     final_attitude_error: float | None = None
     max_horizontal_error: float | None = None
+    vertical: str = "free"
+    flagged: FlagReport = field(default_factory=FlagReport)
     physics: PhysicsCheck | None = None
     physics_enforced: bool = True
 
@@ -111,6 +114,34 @@ def _truth_q(truth: dict[str, FloatArray], mask: Any) -> FloatArray | None:
     if all(c in truth for c in ("roll", "pitch", "yaw")):
         return np.asarray(quat_from_euler(roll=truth["roll"][mask], pitch=truth["pitch"][mask], yaw=truth["yaw"][mask])).reshape(-1, 4)
     return None
+
+
+def _read_altimeter(path: str | Path, t0: float, t1: float | None) -> tuple[FloatArray, FloatArray]:
+    """(t, alt) of an altimeter table (columns ``t`` s and ``alt`` m, strictly increasing t)."""
+    from schuler.io._tables import read_table
+
+    cols, _units = read_table(path)
+    missing = [c for c in ("t", "alt") if c not in cols]
+    if missing:
+        raise ValueError(f"altimeter file {path}: missing columns {missing}; it needs t (s) and alt (m above the WGS84 ellipsoid)")
+    t, alt = np.asarray(cols["t"], dtype=np.float64), np.asarray(cols["alt"], dtype=np.float64)
+    if len(t) < 2 or not np.all(np.isfinite(t)) or not np.all(np.isfinite(alt)) or not np.all(np.diff(t) > 0):
+        raise ValueError(f"altimeter file {path}: t must increase strictly and t, alt be finite, with at least 2 rows")
+    if t[0] > t0 or (t1 is not None and t[-1] < t1):
+        raise ValueError(f"altimeter file {path} covers t = {t[0]!r}..{t[-1]!r} s, but the IMU log runs over t = {t0!r}..{t1!r} s; "
+                         "the altimeter must cover the whole log (the same time base)")
+    return t, alt
+
+
+def _altimeter(mode: str, chunk: ImuChunk, table: tuple[FloatArray, FloatArray] | None, hold: float) -> FloatArray | None:
+    """Altimeter readings at the chunk's interval ends for the vertical-channel mode."""
+    if mode == "free":
+        return None
+    if mode == "hold":
+        return np.full(len(chunk), hold)
+    if table is not None:
+        return np.interp(chunk.t, table[0], table[1])
+    return chunk.alt_aiding
 
 
 def navigate_log(
@@ -135,12 +166,27 @@ def navigate_log(
     units: Mapping[str, str] | None = None,
     axes: Any = None,
     physics_check: bool = True,
+    altitude: str = "auto",
+    altimeter_file: str | Path | None = None,
+    bridge_flagged: bool = False,
+    range_gyro: float | None = None,
+    range_accel: float | None = None,
 ) -> NavigationSummary:
     """Navigates the log at ``imu_path`` and writes the solution to ``out_path``.
 
     The initial row of the solution is the initial state at the log's first ``t``; then every
     ``output_every``-th interval, stamped with the log's ``t`` of that row. ``init`` gives the
     initial state, or ``init_from_truth`` takes it from the truth columns of data row 1.
+    Flagged intervals (non-zero ``flags_*`` columns) and saturated ones (an interval-mean rate
+    at ``range_gyro`` rad/s or ``range_accel`` m/s^2) are counted in
+    :attr:`NavigationSummary.flagged`; ``bridge_flagged`` replaces their increments by the last
+    good interval's (see :mod:`schuler.io.flagged`).
+    ``altitude`` chooses the vertical channel: ``"column"`` damps it with the log's
+    ``alt_aiding`` column (or ``altimeter_file``, a CSV/Parquet table of ``t`` s and ``alt`` m
+    interpolated linearly to the IMU times, which it must cover), ``"hold"`` with the initial
+    height (ground vehicles, ships), ``"free"`` leaves it free (unstable: the error e-folds every
+    ``sqrt(R / 2g)`` = 570 s; :attr:`NavigationSummary.vertical` says so), ``"auto"`` is
+    ``"column"`` when there is a column or file and ``use_alt_aiding``, else ``"free"``.
     With an ``alt_aiding`` column (and ``use_alt_aiding``) the vertical channel is damped by the
     third-order altimeter loop of time constant ``altimeter_tau`` (s); otherwise it is free.
     ``progress(t, intervals_done)`` is called after each chunk. The solution is written to a
@@ -170,23 +216,36 @@ def navigate_log(
     from schuler.attitude import dcm_from_quat
     from schuler.strapdown import Navigator, increments_from_rates
 
+    flagger = FlaggedSamples(range_gyro=range_gyro, range_accel=range_accel, bridge=bridge_flagged)
     check = check_log_physics(reader, lat=init.lat, alt=init.alt, c_nb=np.asarray(dcm_from_quat(init.q_nb())), v_n=init.v_n)
     if physics_check:
         require_physics(check, reader.path)
 
-    aided = reader.has_alt_aiding and use_alt_aiding
+    if altitude not in ("auto", "free", "hold", "column"):
+        raise ValueError(f"`altitude` must be 'auto', 'free', 'hold' or 'column', got {altitude!r}")
+    alt_table = _read_altimeter(altimeter_file, epoch["t"], reader.end_time_hint()) if altimeter_file is not None else None
+    has_source = reader.has_alt_aiding or alt_table is not None
+    if altitude == "column" and not has_source:
+        raise ValueError(f"altitude='column' (--altitude column) needs an altimeter: {reader.path} has no alt_aiding column (map one with "
+                         "--columns alt_aiding=NAME) and no altimeter file was given (--altimeter FILE)")  # fmt: skip
+    mode = ("column" if has_source and use_alt_aiding else "free") if altitude == "auto" else altitude
+    aided = mode in ("column", "hold")
     q0 = init.q_nb()
     nav = Navigator(lat=init.lat, lon=init.lon, alt=init.alt, v_n=np.asarray(init.v_n), q_nb=q0, frame=frame,
                     coning=coning, subsamples=subsamples, altimeter_tau=altimeter_tau if aided else None)
     summary = NavigationSummary(t_start=epoch["t"], source=reader.source, alt_aiding=aided, ignored_columns=reader.ignored_columns,
-                                physics=check, physics_enforced=physics_check)
+                                physics=check, physics_enforced=physics_check,
+                                vertical={"column": "altimeter-aided (alt_aiding column)" if alt_table is None else f"altimeter-aided (file {altimeter_file})",
+                                          "hold": f"altimeter-aided, height held at {init.alt:g} m", "free": "free"}[mode])  # fmt: skip
     comments = (
         f"schuler navigate {reader.path.name}: frame={frame}, coning={coning}, subsamples={subsamples}, "
         f"source={reader.source}, vertical={'altimeter tau=' + repr(altimeter_tau) + ' s' if aided else 'free'}, output_every={output_every}",
     )
     metadata = {
         "schuler.navigate.options": json.dumps({"frame": frame, "coning": coning, "subsamples": subsamples, "source": reader.source,
-                                                "vertical": "altimeter" if aided else "free", "altimeter_tau": altimeter_tau if aided else None,
+                                                "vertical": mode, "altimeter_tau": altimeter_tau if aided else None,
+                                                "altimeter_file": None if altimeter_file is None else str(altimeter_file),
+                                                "bridge_flagged": bridge_flagged, "range_gyro": range_gyro, "range_accel": range_accel,
                                                 "output_every": output_every, "allow_gaps": allow_gaps, "imu_log": str(reader.path),
                                                 "columns": reader.column_map, "units": reader.units,
                                                 "axes": None if reader.c_bs is None else reader.c_bs.tolist(), "physics_check": physics_check}),
@@ -210,9 +269,10 @@ def navigate_log(
                     theta, dv = chunk.theta_b.reshape(-1, 3), chunk.dv_b.reshape(-1, 3)
                 else:
                     theta, dv = increments_from_rates(chunk.dt, chunk.w_ib_b, chunk.f_ib_b, method="trapezoid")
+                theta, dv = flagger.apply(chunk, theta, dv)
                 steps_before = summary.intervals
                 try:
-                    res = nav.run(chunk.dt, theta, dv, altimeter=chunk.alt_aiding if aided else None, output_every=output_every)
+                    res = nav.run(chunk.dt, theta, dv, altimeter=_altimeter(mode, chunk, alt_table, init.alt), output_every=output_every)
                 except ValueError as exc:
                     raise ValueError(f"navigation failed in data rows {chunk.first_row}..{chunk.first_row + m - 1} of {reader.path} "
                                      f"(steps counted from 0 at data row {chunk.first_row}): {exc}") from None
@@ -259,5 +319,6 @@ def navigate_log(
         if q_true is not None:
             dq = quat_multiply(quat_conjugate(q_true[-1]), f["q_nb"])
             summary.final_attitude_error = float(np.linalg.norm(rotvec_from_quat(dq)))
+    summary.flagged = flagger.report
     summary.wall_s = time.perf_counter() - wall0
     return summary
