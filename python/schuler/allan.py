@@ -76,7 +76,13 @@ def _samples(name: str, value: Any, min_rows: int) -> tuple[FloatArray, bool]:
     :func:`_deviation`): a separate check here costs 10 % of a long record's run."""
     arr = as_array(name, value, finite=False)
     if arr.ndim not in (1, 2):
-        raise ValueError(f"`{name}` must have shape (n,) or (n, k), got {arr.shape}")
+        raise ValueError(f"`{name}` must have shape (n,) or (n, channels), got {arr.shape}")
+    if arr.ndim == 2 and arr.shape[0] < arr.shape[1]:
+        # time runs along axis 0: a (3, n) array would be read as 3 samples of n channels
+        raise ValueError(
+            f"`{name}` must have shape (n,) or (n, channels) with time along the first axis, got {arr.shape} "
+            f"({arr.shape[0]} samples of {arr.shape[1]} channels?); for channels-first data pass `{name}.T`"
+        )
     one_d = arr.ndim == 1
     rows = np.ascontiguousarray(arr.reshape(-1, 1) if one_d else arr, dtype=np.float64)
     if rows.shape[0] < min_rows:
@@ -247,17 +253,37 @@ def noise_exponent(taus: ArrayLike, dev: ArrayLike, *, deviation: DevKind = "ade
     walk (and -3, -4 for the Hadamard deviation). The slope is fitted over half a decade of tau
     either side of each point. ADEV/HDEV slope ``s = -(alpha+1)/2``
     (alpha = 2 for ``s < -0.75`` within the first decade of tau); MDEV ``s = -(alpha+1)/2`` down to alpha = 2 at ``s = -1.5``.
+    Zero deviations (noise-free data) are named from the positive points; with fewer than two
+    positive points every alpha is 0.
     """
     t = as_array("taus", taus)
     d = as_array("dev", dev)
     if t.ndim != 1 or d.shape != t.shape or t.size < 2:
         raise ValueError(f"`dev` must have the shape of `taus` (n_tau,) with n_tau >= 2, got {d.shape} and {t.shape}")
+    if np.any(d < 0.0):
+        raise ValueError(f"`dev` must be >= 0, got {d[d < 0.0][0]}")
+    if np.any(t <= 0.0):
+        raise ValueError(f"`taus` must be > 0 s, got {t[t <= 0.0][0]}")
     # slope of a straight line through the points within half a decade either side: the
     # point-to-point slope of a long-tau tail is too noisy to name the noise
     # TDEV = tau/sqrt(3)·MDEV: one more in the log-log slope; the other kinds share their
     # family's slopes (non-overlapping and total as adev, hdev_nonoverlapping as hdev)
     if deviation == "tdev":
         d = d / t
+    # A zero deviation (noise-free or fully quantized-away data) has no slope: name the noise
+    # from the positive points only; with fewer than two, white rate (alpha = 0), whose EDF
+    # does not matter since a zero deviation has a zero-width interval.
+    pos = d > 0.0
+    if np.count_nonzero(pos) < 2:
+        return np.zeros(t.size, dtype=np.int64)
+    if not np.all(pos):
+        full = np.zeros(t.size, dtype=np.int64)
+        full[pos] = noise_exponent(t[pos], d[pos], deviation=deviation)
+        # a zero point takes the exponent of its nearest positive neighbour (in log tau)
+        idx = np.flatnonzero(pos)
+        for i in np.flatnonzero(~pos):
+            full[i] = full[idx[np.argmin(np.abs(np.log(t[idx] / t[i])))]]
+        return full
     family = {
         "tdev": "mdev", "pdev": "mdev", "totdev": "adev", "stddev": "adev",
         "adev_nonoverlapping": "adev", "hdev_nonoverlapping": "hdev", "htotdev": "hdev",
@@ -309,7 +335,8 @@ def confidence_interval(
 
     Returns
     -------
-    lo, hi : (n_tau,) bounds in the units of ``dev``;  edf : (n_tau,) degrees of freedom.
+    lo, hi : (n_tau,) bounds in the units of ``dev`` (``[0, 0]`` where ``dev`` is 0: noise-free
+        data);  edf : (n_tau,) degrees of freedom.
     """
     from scipy.stats import chi2
 
@@ -334,6 +361,7 @@ def confidence_interval(
     else:
         edf = _core.allan_edf(deviation, a, m, int(n_phase))
     p = 0.5 * (1.0 - confidence)
+    # a zero deviation (no noise) has the zero-width interval [0, 0]
     lo = d * np.sqrt(edf / chi2.ppf(1.0 - p, edf))
     hi = d * np.sqrt(edf / chi2.ppf(p, edf))
     return lo, hi, edf
@@ -378,6 +406,14 @@ class NoiseParameters:
     NaN where the slope method found no segment of that slope. ``taus`` (s) and ``asymptotes``
     (n_tau, 6: Q, N, B, K, R and their root-sum-square) are the fitted curves in the units of the
     input deviation, for plotting.
+
+    Uncertainty (``method="fit"``): ``intervals`` (5, 2) holds ``[lo, hi]`` of Q, N, B, K, R in
+    SI at probability ``confidence`` (two-sided, from the fit covariance; for a term the fit left
+    at 0 the upper end is the level the curve excludes); ``chi2`` over ``dof`` is the goodness
+    of fit against the EDF errors alone (``reduced_chi2`` ≈ 1: the model explains the curve
+    within its statistical scatter; ≫ 1: it does not, and ``model_error``, the rms misfit of
+    ``ln sigma²`` added to every point's error, is included in the intervals). NaN where not
+    defined (slope method; ``chi2`` without ``edf`` is the sum of squared log residuals).
     """
 
     kind: str
@@ -390,18 +426,59 @@ class NoiseParameters:
     rate_ramp: float
     taus: FloatArray = field(repr=False)
     asymptotes: FloatArray = field(repr=False)
+    intervals: FloatArray = field(repr=False, default_factory=lambda: np.full((5, 2), np.nan))
+    confidence: float = ONE_SIGMA
+    chi2: float = math.nan
+    dof: int = 0
+    model_error: float = math.nan
+
+    #: (row name, term index 0..4 = Q N B K R, SI -> quoted factor, unit) of the quoted rows.
+    _QUOTE: typing.ClassVar[tuple[tuple[str, int, float, str], ...]] = ()
+
+    @property
+    def reduced_chi2(self) -> float:
+        """``chi2 / dof`` (NaN if ``dof == 0``)."""
+        return self.chi2 / self.dof if self.dof > 0 else math.nan
 
     def quoted(self) -> list[tuple[str, float, str]]:
         """(name, value, unit) rows in the units users quote."""
-        raise NotImplementedError
+        si = (self.quantization, self.random_walk, self.bias_instability, self.rate_random_walk, self.rate_ramp)
+        return [(name, si[j] * f, unit) for name, j, f, unit in self._QUOTE]
+
+    def quoted_intervals(self) -> list[tuple[str, float, float, float, str]]:
+        """(name, value, lo, hi, unit) rows in the units users quote, at ``confidence``."""
+        return [(name, v, float(self.intervals[j, 0]) * f, float(self.intervals[j, 1]) * f, unit)
+                for (name, v, unit), (_, j, f, _) in zip(self.quoted(), self._QUOTE)]  # fmt: skip
+
+    def fit_summary(self) -> str:
+        """One line on the goodness of fit."""
+        if self.method.startswith("none"):
+            return "no noise: the deviation is 0 at every tau"
+        if not math.isfinite(self.chi2):
+            return f"{self.method}: no goodness of fit"
+        if not math.isfinite(self.model_error):
+            return f"fit: sum of squared ln-variance residuals {self.chi2:.3g} over {self.dof} dof (no EDF given)"
+        text = f"fit: reduced chi-square {self.reduced_chi2:.3g} ({self.chi2:.4g} / {self.dof} dof, EDF errors)"
+        if self.model_error > 0.0:
+            text += (f"; the five-term model misses the curve by {50.0 * self.model_error:.2g} % rms in ADEV, "
+                     "included in the intervals")  # fmt: skip
+        return text
 
     def table(self) -> str:
-        """Plain-text table of the identified parameters with units."""
-        rows = self.quoted()
+        """Plain-text table of the identified parameters with their intervals and units."""
+        rows = self.quoted_intervals()
         w = max(len(r[0]) for r in rows)
-        lines = [f"{self.kind} noise ({self.method}, input {self.units})"]
-        lines += [f"{name:<{w}}  {value:12.5g}  {unit}" for name, value, unit in rows]
+        pct = f"{100.0 * self.confidence:.3g} %"
+        lines = [f"{self.kind} noise ({self.method}, input {self.units}); interval {pct}"]
+        for name, value, lo, hi, unit in rows:
+            iv = f"  [{lo:.4g}, {hi:.4g}]" if math.isfinite(lo) and math.isfinite(hi) else ""
+            lines.append(f"{name:<{w}}  {value:12.5g}{iv}  {unit}")
+        lines.append(self.fit_summary())
         return "\n".join(lines)
+
+
+_TO_DEG = 180.0 / math.pi
+_UG = 1e-6 * G0
 
 
 @dataclass(frozen=True)
@@ -417,14 +494,13 @@ class GyroNoise(NoiseParameters):
     rrw_deg_h_rt_h: float = 0.0
     rate_ramp_deg_h2: float = 0.0
 
-    def quoted(self) -> list[tuple[str, float, str]]:
-        return [
-            ("angle quantization Q", self.quantization_urad, "urad"),
-            ("angle random walk N", self.arw_deg_rt_h, "deg/sqrt(h)"),
-            ("bias instability B", self.bias_instability_dph, "deg/h"),
-            ("rate random walk K", self.rrw_deg_h_rt_h, "deg/h/sqrt(h)"),
-            ("rate ramp R", self.rate_ramp_deg_h2, "deg/h^2"),
-        ]
+    _QUOTE: typing.ClassVar[tuple[tuple[str, int, float, str], ...]] = (
+        ("angle quantization Q", 0, 1e6, "urad"),
+        ("angle random walk N", 1, _TO_DEG * _RT_H, "deg/sqrt(h)"),
+        ("bias instability B", 2, _TO_DEG * 3600.0, "deg/h"),
+        ("rate random walk K", 3, _TO_DEG * 3600.0 * _RT_H, "deg/h/sqrt(h)"),
+        ("rate ramp R", 4, _TO_DEG * 3600.0**2, "deg/h^2"),
+    )
 
 
 @dataclass(frozen=True)
@@ -441,15 +517,14 @@ class AccelNoise(NoiseParameters):
     rrw_ug_rt_h: float = 0.0
     rate_ramp_m_s3: float = 0.0
 
-    def quoted(self) -> list[tuple[str, float, str]]:
-        return [
-            ("velocity quantization Q", self.quantization_m_s, "m/s"),
-            ("velocity random walk N", self.vrw_m_s_rt_h, "m/s/sqrt(h)"),
-            ("bias instability B", self.bias_instability_ug, "ug"),
-            ("rate random walk K", self.rrw_m_s2_rt_s, "m/s^2/sqrt(s)"),
-            ("rate random walk K", self.rrw_ug_rt_h, "ug/sqrt(h)"),
-            ("rate ramp R", self.rate_ramp_m_s3, "m/s^3"),
-        ]
+    _QUOTE: typing.ClassVar[tuple[tuple[str, int, float, str], ...]] = (
+        ("velocity quantization Q", 0, 1.0, "m/s"),
+        ("velocity random walk N", 1, _RT_H, "m/s/sqrt(h)"),
+        ("bias instability B", 2, 1.0 / _UG, "ug"),
+        ("rate random walk K", 3, 1.0, "m/s^2/sqrt(s)"),
+        ("rate random walk K", 3, _RT_H / _UG, "ug/sqrt(h)"),
+        ("rate ramp R", 4, 1.0, "m/s^3"),
+    )
 
 
 _TERMS = ("quantization", "random_walk", "bias_instability", "rate_random_walk", "rate_ramp")
@@ -464,27 +539,36 @@ def identify(
     edf: ArrayLike | None = None,
     method: Literal["fit", "slope"] = "fit",
     terms: tuple[str, ...] = _TERMS,
+    confidence: float = ONE_SIGMA,
 ) -> GyroNoise | AccelNoise:
     """Identifies quantization, random walk, bias instability, rate random walk and rate ramp
     from an Allan-deviation curve (IEEE Std 952-1997 Annex C).
 
-    ``method="fit"``: weighted nonnegative least squares of
-    ``sigma² = 3Q²/tau² + N²/tau + (2 ln2/pi)·B² + K²·tau/3 + R²·tau²/2`` with weights from
-    ``edf`` (variance uncertainty ``sigma²·sqrt(2/edf)``), or relative weights if ``edf`` is
-    None. ``method="slope"``: slope-line readings (N at tau = 1 s on the -1/2 line, K at tau = 3 s
-    on the +1/2 line, Q at sqrt(3) s on the -1 line, R at sqrt(2) s on the +1 line,
-    B = min / 0.6643); it is also the fallback when the fit finds nothing.
+    ``method="fit"``: least squares of the model
+    ``sigma² = 3Q²/tau² + N²/tau + (2 ln2/pi)·B² + K²·tau/3 + R²·tau²/2`` on ``ln sigma²``, each
+    point with the exact log-chi-squared mean and variance of its ``edf`` (``psi(edf/2) -
+    ln(edf/2)``, ``psi'(edf/2)``), plus a model-error variance where the EDF errors alone do not
+    explain the residuals; all coefficients >= 0, the terms kept by Akaike's criterion (see
+    ``docs/allan.md``). Without ``edf``, equal weights in ``ln sigma²`` and intervals from the
+    residual scatter. ``method="slope"``: slope-line readings (N at tau = 1 s on the -1/2
+    line, K at tau = 3 s on the +1/2 line, Q at sqrt(3) s on the -1 line, R at sqrt(2) s on the
+    +1 line, B = min / 0.6643), no intervals. A curve that is 0 at every tau (noise-free data)
+    gives every term 0 and ``method="none (no noise)"``; zero points of a partly zero curve are
+    left out of the fit.
 
     Parameters
     ----------
-    taus : (n_tau,) s.  adev : (n_tau,) Allan deviation in ``units``.
+    taus : (n_tau,) s.  adev : (n_tau,) Allan deviation in ``units`` (>= 0).
     kind : "gyro" or "accel".
     units : rate units of ``adev``: gyro "rad/s" (default), "deg/s", "deg/h"; accel "m/s^2"
         (default), "g", "mg", "ug".
     edf : (n_tau,) equivalent degrees of freedom (e.g. from :func:`confidence_interval`).
     terms : the model terms to fit (subset of ``quantization, random_walk, bias_instability,
         rate_random_walk, rate_ramp``); the others are held at 0.
+    confidence : two-sided probability of the coefficient intervals (default 1 sigma).
     """
+    from scipy.stats import norm
+
     if kind not in RATE_UNITS:
         raise ValueError(f'`kind` must be "gyro" or "accel", got {kind!r}')
     units = units or ("rad/s" if kind == "gyro" else "m/s^2")
@@ -493,44 +577,65 @@ def identify(
     bad_terms = [t for t in terms if t not in _TERMS]
     if bad_terms:
         raise ValueError(f"`terms` must be a subset of {_TERMS}, got {bad_terms}")
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"`confidence` must lie in (0, 1), got {confidence}")
     t = np.ascontiguousarray(as_array("taus", taus))
     a = np.ascontiguousarray(as_array("adev", adev))
     if t.ndim != 1 or a.shape != t.shape:
         raise ValueError(f"`adev` must have the shape of `taus` (n_tau,), got {a.shape} and {t.shape}")
+    if np.any(a < 0.0):
+        raise ValueError(f"`adev` must be >= 0, got {a[a < 0.0][0]}")
     e = None if edf is None else np.ascontiguousarray(as_array("edf", edf))
+    if e is not None and e.shape != t.shape:
+        raise ValueError(f"`edf` must have the shape of `taus` (n_tau,), got {e.shape} and {t.shape}")
+    z = float(norm.ppf(0.5 + 0.5 * confidence))
+    scale = RATE_UNITS[kind][units]
     used: str = method
-    if method == "fit":
-        enabled = [name in terms for name in _TERMS]
-        c = _core.allan_fit(t, a, e, enabled)
-        if not np.any(c > 0):
-            c, used = _core.allan_slope_method(t, a), "slope (fit found no term)"
-    elif method == "slope":
-        c = _core.allan_slope_method(t, a)
-    else:
+    intervals = np.full((5, 2), np.nan)
+    chi2, dof, model_error = math.nan, 0, math.nan
+    pos = a > 0.0
+    if method not in ("fit", "slope"):
         raise ValueError(f'`method` must be "fit" or "slope", got {method!r}')
-    asym = _core.allan_asymptotes(np.ascontiguousarray(c), t)
-    si = c * RATE_UNITS[kind][units]
+    if np.count_nonzero(pos) < 2:
+        # noise-free data: ADEV 0 everywhere (at most one positive point carries no slope)
+        c = np.zeros(5)
+        intervals = np.zeros((5, 2))
+        used, chi2, dof, model_error = "none (no noise)", 0.0, 0, 0.0
+    elif method == "fit":
+        enabled = [name in terms for name in _TERMS]
+        tp, ap = np.ascontiguousarray(t[pos]), np.ascontiguousarray(a[pos])
+        ep = None if e is None else np.ascontiguousarray(e[pos])
+        try:
+            c, lo_c, hi_c, chi2, dof, model_error = _core.allan_fit(tp, ap, ep, enabled, z)
+            intervals = np.column_stack([lo_c, hi_c]) * scale
+        except RuntimeError:
+            c, used = _core.allan_slope_method(tp, ap), "slope (fit found no term)"
+        if not np.all(pos):
+            used += f" ({np.count_nonzero(~pos)} zero points left out)"
+    else:
+        c = _core.allan_slope_method(t[pos], a[pos])
+    asym = _core.allan_asymptotes(np.ascontiguousarray(c, dtype=np.float64), t)
+    si = np.asarray(c, dtype=np.float64) * scale
     base: dict[str, Any] = dict(zip(_TERMS, (float(v) for v in si)))
-    base.update(kind=kind, units=units, method=used, taus=t, asymptotes=asym)
+    base.update(kind=kind, units=units, method=used, taus=t, asymptotes=asym, intervals=intervals, confidence=confidence,
+                chi2=float(chi2), dof=int(dof), model_error=float(model_error))  # fmt: skip
     q, n, b, k, r = (float(v) for v in si)
     if kind == "gyro":
-        to_deg = 180.0 / math.pi
         return GyroNoise(
             **base,
             quantization_urad=q * 1e6,
-            arw_deg_rt_h=n * to_deg * _RT_H,
-            bias_instability_dph=b * to_deg * 3600.0,
-            rrw_deg_h_rt_h=k * to_deg * 3600.0 * _RT_H,
-            rate_ramp_deg_h2=r * to_deg * 3600.0**2,
+            arw_deg_rt_h=n * _TO_DEG * _RT_H,
+            bias_instability_dph=b * _TO_DEG * 3600.0,
+            rrw_deg_h_rt_h=k * _TO_DEG * 3600.0 * _RT_H,
+            rate_ramp_deg_h2=r * _TO_DEG * 3600.0**2,
         )
-    ug = 1e-6 * G0
     return AccelNoise(
         **base,
         quantization_m_s=q,
         vrw_m_s_rt_h=n * _RT_H,
-        bias_instability_ug=b / ug,
+        bias_instability_ug=b / _UG,
         rrw_m_s2_rt_s=k,
-        rrw_ug_rt_h=k * _RT_H / ug,
+        rrw_ug_rt_h=k * _RT_H / _UG,
         rate_ramp_m_s3=r,
     )
 

@@ -114,24 +114,40 @@ fn alpha_vec(a: &PyReadonlyArray1<'_, i64>) -> PyResult<Vec<i32>> {
         .collect()
 }
 
-/// Weighted NNLS fit of σ² = 3Q²/τ² + N²/τ + (2ln2/π)B² + K²τ/3 + R²τ²/2 to (`taus` s,
-/// `adev`); `edf` weights or None; `enabled` 5 flags (Q, N, B, K, R). Returns [Q, N, B, K, R] SI.
+/// Fit of σ² = 3Q²/τ² + N²/τ + (2ln2/π)B² + K²τ/3 + R²τ²/2 on the log of the Allan variance
+/// to (`taus` s, `adev`); `edf` sets the log errors (or None); `enabled` 5 flags (Q, N, B, K,
+/// R); `z` standard uncertainties for the intervals. Returns (coefficients [Q, N, B, K, R] SI,
+/// interval lows, interval highs, chi2 against the EDF errors, dof, model error ε of ln σ²
+/// (NaN without `edf`)).
 #[pyfunction]
-#[pyo3(signature = (taus, adev, edf, enabled))]
+#[pyo3(signature = (taus, adev, edf, enabled, z))]
+#[allow(clippy::type_complexity)]
 fn allan_fit<'py>(
     py: Python<'py>,
     taus: PyReadonlyArray1<'py, f64>,
     adev: PyReadonlyArray1<'py, f64>,
     edf: Option<PyReadonlyArray1<'py, f64>>,
     enabled: [bool; 5],
-) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    z: f64,
+) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, f64, usize, f64)> {
     let (t, a) = (slice1("taus", &taus)?, slice1("adev", &adev)?);
     let e = match &edf {
         Some(e) => Some(slice1("edf", e)?),
         None => None,
     };
-    let c = py.detach(|| allan::fit_noise_model(t, a, e, enabled)).map_err(to_py_err)?;
-    Ok(vec_to_py(py, c.to_array().to_vec()))
+    if !(z.is_finite() && z >= 0.0) {
+        return Err(PyValueError::new_err(format!("`z` must be a finite number >= 0, got {z}")));
+    }
+    let fit = py.detach(|| allan::fit_noise_model(t, a, e, enabled)).map_err(to_py_err)?;
+    let iv = fit.intervals(z);
+    Ok((
+        vec_to_py(py, fit.coefficients.to_array().to_vec()),
+        vec_to_py(py, iv.iter().map(|v| v.0).collect()),
+        vec_to_py(py, iv.iter().map(|v| v.1).collect()),
+        fit.chi2,
+        fit.dof,
+        fit.model_error,
+    ))
 }
 
 /// Slope-line readings [Q, N, B, K, R] SI from (`taus` s, `adev`); NaN where no segment of the

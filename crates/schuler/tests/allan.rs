@@ -4,7 +4,7 @@
 
 use schuler::allan::{
     deviation_from_phase, deviation_from_phase_rows, deviation_from_rate, edf_greenhall, edf_simple, edf_total, fit_noise_model, m_grid,
-    phase_from_rate, slope_method, Deviation, Grid, NoiseCoefficients,
+    phase_from_rate, slope_method, Deviation, Grid, NoiseCoefficients, digamma, log_chi2_moments, trigamma,
 };
 use schuler::Error;
 
@@ -490,12 +490,94 @@ fn fit_recovers_exact_model_curve() {
     let taus: Vec<f64> = (0..60).map(|i| 0.01 * 10f64.powf(i as f64 / 10.0)).collect();
     let curve: Vec<f64> = truth.asymptotes(&taus).chunks(6).map(|r| r[5]).collect();
     let fit = fit_noise_model(&taus, &curve, None, [true; 5]).unwrap();
-    for (g, w) in fit.to_array().iter().zip(truth.to_array()) {
+    for (g, w) in fit.coefficients.to_array().iter().zip(truth.to_array()) {
         assert!(rel(*g, w) < 1e-6, "{g} vs {w}");
     }
+    // with EDF errors the exact curve is fitted exactly too: chi-square 0, no model error
+    // (EDFs so large that the log-chi-squared mean, −1/edf ≥ −1e-8, does not move the curve)
+    let edf: Vec<f64> = taus.iter().map(|t| 1e12 / (1.0 + t)).collect();
+    let fit = fit_noise_model(&taus, &curve, Some(&edf), [true; 5]).unwrap();
+    for (g, w) in fit.coefficients.to_array().iter().zip(truth.to_array()) {
+        assert!(rel(*g, w) < 1e-4, "{g} vs {w}");
+    }
+    assert!(fit.model_error == 0.0 && fit.support == [true; 5]);
     // slope method on a pure white-rate curve reads N exactly and finds no other term
     let pure: Vec<f64> = taus.iter().map(|t| 3e-5 / t.sqrt()).collect();
     let s = slope_method(&taus, &pure).unwrap();
     assert!(rel(s.random_walk, 3e-5) < 1e-12);
     assert!(s.rate_random_walk.is_nan() && s.bias_instability.is_nan());
 }
+
+/// Abramowitz & Stegun 6.3.2/6.3.3 and 6.4.2/6.4.4: ψ(1) = −γ, ψ(½) = −γ − 2 ln 2,
+/// ψ′(1) = π²/6, ψ′(½) = π²/2; and the recurrences ψ(x+1) = ψ(x) + 1/x, ψ′(x+1) = ψ′(x) − 1/x².
+#[test]
+fn digamma_trigamma_published_values() {
+    let gamma = 0.577_215_664_901_532_9;
+    let pi2 = std::f64::consts::PI.powi(2);
+    assert!((digamma(1.0) + gamma).abs() < 1e-13);
+    assert!((digamma(0.5) + gamma + 2.0 * std::f64::consts::LN_2).abs() < 1e-13);
+    assert!(rel(trigamma(1.0), pi2 / 6.0) < 1e-12);
+    assert!(rel(trigamma(0.5), pi2 / 2.0) < 1e-12);
+    for x in [0.3, 2.7, 7.9, 8.1, 55.0, 1e4] {
+        assert!((digamma(x + 1.0) - digamma(x) - 1.0 / x).abs() < 1e-12, "{x}");
+        assert!(rel(trigamma(x) - trigamma(x + 1.0), 1.0 / (x * x)) < 1e-9, "{x}");
+    }
+    // edf = 2: ln of a unit exponential, mean −γ, variance π²/6; large edf → −1/edf, 2/edf
+    let (m, v) = log_chi2_moments(2.0);
+    assert!((m + gamma).abs() < 1e-13 && rel(v, pi2 / 6.0) < 1e-12);
+    let (m, v) = log_chi2_moments(1e5);
+    assert!(rel(m, -1e-5) < 1e-4 && rel(v, 2e-5) < 1e-4);
+}
+
+/// The bug: the variance-space fit weighted each point by the model itself, so overshooting
+/// the data cost at most 1 per point and undershooting without bound; on the navigation-rlg
+/// y gyro (a curve with a τ^(−3/4) stretch no IEEE term has) the fitted model sat 3–4× above
+/// the data from 10 s to 3000 s. The log fit cannot follow such a curve either, but it misses
+/// it on both sides, by less than 2×, and says so. The curve here is that gyro's shape,
+/// `sqrt(N²/τ + A²/τ^1.5)` (the −3/4 slope of an undithered quantizer whose input moves
+/// 0.01 LSB per sample, crossing N at 50 s), with EDF ≈ T/τ of a 2 h record.
+#[test]
+fn fit_does_not_sit_above_a_curve_it_cannot_follow() {
+    let taus: Vec<f64> = (0..56).map(|i| 0.01 * 10f64.powf(i as f64 / 10.0)).collect();
+    let (n, a) = (5.8e-7, 1.54e-6);
+    let adev: Vec<f64> = taus.iter().map(|t| (n * n / t + a * a / t.powf(1.5)).sqrt()).collect();
+    let edf: Vec<f64> = taus.iter().map(|t| (7200.0 / t).max(1.0)).collect();
+    let fit = fit_noise_model(&taus, &adev, Some(&edf), [true; 5]).unwrap();
+    let model: Vec<f64> = fit.coefficients.asymptotes(&taus).chunks(6).map(|r| r[5]).collect();
+    let ratio: Vec<f64> = model.iter().zip(&adev).map(|(m, d)| m / d).collect();
+    let worst = ratio.iter().fold(1.0f64, |w, r| w.max(r.max(1.0 / r)));
+    let above = ratio.iter().filter(|&&r| r > 1.0).count() as f64 / ratio.len() as f64;
+    assert!(worst < 2.0, "model/data off by {worst:.3}x");
+    assert!((0.25..=0.75).contains(&above), "model above the data at {:.0} % of the taus", 100.0 * above);
+    // and says it cannot follow it: reduced chi-square ≫ 1, a model error is added
+    assert!(fit.reduced_chi2() > 10.0 && fit.model_error > 0.0, "{} {}", fit.reduced_chi2(), fit.model_error);
+    // fitted on the part where the model holds (τ ≥ 200 s, N²/τ is 2× the rest and more), N is found
+    let k = taus.iter().position(|&t| t >= 200.0).unwrap();
+    let fit = fit_noise_model(&taus[k..], &adev[k..], Some(&edf[k..]), [false, true, false, false, false]).unwrap();
+    assert!(rel(fit.coefficients.random_walk, n) < 0.25, "{} vs {n}", fit.coefficients.random_walk);
+}
+
+/// Intervals from the fit covariance: an exact curve with EDF errors, each term's interval
+/// holds the truth and narrows as 1/sqrt(EDF) (four times the EDF, half the width).
+#[test]
+fn fit_intervals_scale_with_the_edf() {
+    let truth = NoiseCoefficients { quantization: 0.0, random_walk: 3e-5, bias_instability: 5e-6, rate_random_walk: 2e-7, rate_ramp: 0.0 };
+    let taus: Vec<f64> = (0..50).map(|i| 0.01 * 10f64.powf(i as f64 / 10.0)).collect();
+    let curve: Vec<f64> = truth.asymptotes(&taus).chunks(6).map(|r| r[5]).collect();
+    let enabled = [false, true, true, true, false];
+    let width = |scale: f64| {
+        let edf: Vec<f64> = taus.iter().map(|t| scale * 1e5 / t).collect();
+        let fit = fit_noise_model(&taus, &curve, Some(&edf), enabled).unwrap();
+        let iv = fit.intervals(1.0);
+        for (j, w) in truth.to_array().iter().enumerate().filter(|(j, _)| enabled[*j]) {
+            assert!(iv[j].0 < *w && *w < iv[j].1, "term {j}: {:?} vs {w}", iv[j]);
+        }
+        assert_eq!(iv[0], (0.0, 0.0));
+        [iv[1].1 - iv[1].0, iv[2].1 - iv[2].0, iv[3].1 - iv[3].0]
+    };
+    let (w1, w4) = (width(1.0), width(4.0));
+    for k in 0..3 {
+        assert!((w1[k] / w4[k] - 2.0).abs() < 0.02, "{k}: {} / {}", w1[k], w4[k]);
+    }
+}
+

@@ -26,6 +26,12 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::error::{check_finite, Error, Result};
 
+/// Correlation length, in octaves of τ, of the log Allan-variance estimates of neighbouring
+/// averaging times: `ρ = exp(−|log₂(τ_i/τ_j)|/1.4)` fits the measured correlation of white rate
+/// noise (0.91 one tenth of a decade apart, 0.49 one octave, 0.21 five tenths of a decade;
+/// 300 seeds, `benchmarks/bench_allan_identify.py`). Used for the fit covariance.
+pub const CORRELATION_OCTAVES: f64 = 1.4;
+
 /// Exponents p of τ in the five model terms σ² = c·τ^p: Q, N, B, K, R.
 pub const TERM_EXPONENTS: [i32; 5] = [-2, -1, 0, 1, 2];
 
@@ -102,33 +108,237 @@ fn check_curve(taus: &[f64], adev: &[f64]) -> Result<()> {
     Ok(())
 }
 
-/// Least squares on the chosen columns of `a` (column-scaled, SVD); `None` if rank-deficient.
-fn lstsq(a: &DMatrix<f64>, b: &DVector<f64>, cols: &[usize]) -> Option<Vec<f64>> {
-    let mut sub = DMatrix::zeros(a.nrows(), cols.len());
-    let mut scale = vec![0.0; cols.len()];
-    for (k, &j) in cols.iter().enumerate() {
-        let col = a.column(j);
-        scale[k] = col.norm();
-        if scale[k] == 0.0 {
-            return None;
-        }
-        sub.set_column(k, &(col / scale[k]));
+/// Digamma ψ(x) for x > 0: recurrence up to x ≥ 12, then the asymptotic series
+/// (Abramowitz & Stegun 6.3.18); absolute error < 1e-13.
+pub fn digamma(mut x: f64) -> f64 {
+    let mut acc = 0.0;
+    while x < 12.0 {
+        acc -= 1.0 / x;
+        x += 1.0;
     }
-    let svd = sub.svd(true, true);
-    let sol = svd.solve(b, 1e-12).ok()?;
-    Some(sol.iter().zip(&scale).map(|(v, s)| v / s).collect())
+    let x2 = 1.0 / (x * x);
+    acc + x.ln() - 0.5 / x - x2 * (1.0 / 12.0 - x2 * (1.0 / 120.0 - x2 * (1.0 / 252.0 - x2 * (1.0 / 240.0 - x2 / 132.0))))
 }
 
-/// Weighted nonnegative least-squares fit of the five-term model to an ADEV curve.
+/// Trigamma ψ′(x) for x > 0: recurrence up to x ≥ 12, then the asymptotic series
+/// (Abramowitz & Stegun 6.4.12); relative error < 1e-12.
+pub fn trigamma(mut x: f64) -> f64 {
+    let mut acc = 0.0;
+    while x < 12.0 {
+        acc += 1.0 / (x * x);
+        x += 1.0;
+    }
+    let x2 = 1.0 / (x * x);
+    acc + 1.0 / x + 0.5 * x2 + (1.0 / x) * x2 * (1.0 / 6.0 - x2 * (1.0 / 30.0 - x2 * (1.0 / 42.0 - x2 * (1.0 / 30.0 - x2 * 5.0 / 66.0))))
+}
+
+/// Mean and variance of `ln(s²/σ²)` when `edf·s²/σ²` is chi-squared with `edf` degrees of
+/// freedom: `ψ(edf/2) − ln(edf/2)` and `ψ′(edf/2)` (→ `−1/edf` and `2/edf` for large edf).
+/// An Allan variance estimate with `edf` degrees of freedom has exactly this log scatter, which
+/// does not depend on the true σ²: the reason the fit works on the log of the variance.
+pub fn log_chi2_moments(edf: f64) -> (f64, f64) {
+    let h = 0.5 * edf;
+    (digamma(h) - h.ln(), trigamma(h))
+}
+
+/// Result of [`fit_noise_model`]: the coefficients, their uncertainty and the goodness of fit.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NoiseFit {
+    /// The fitted coefficients (0 for a term not in the selected model).
+    pub coefficients: NoiseCoefficients,
+    /// Variance weights `c_j` of `σ² = Σ c_j τ^{p_j}` (Q, N, B, K, R order), `U²·s^{−p_j}`.
+    pub variance_weights: [f64; 5],
+    /// Standard uncertainties of the variance weights from the fit covariance (the inverse of
+    /// the Fisher matrix of the log-variance residuals; scaled by the residual variance when
+    /// no EDF was given). For a term outside the selected model (c_j = 0): the uncertainty
+    /// of c_j at 0 with the term added to the model, so `z·sd` is its upper bound. 0 for a
+    /// disabled term.
+    pub weight_sd: [f64; 5],
+    /// Which terms the selected model holds.
+    pub support: [bool; 5],
+    /// χ² of the log-variance residuals with the EDF-based standard deviations; with no EDF,
+    /// the plain sum of squared log residuals.
+    pub chi2: f64,
+    /// Degrees of freedom of the fit: points − fitted terms.
+    pub dof: usize,
+    /// Whether EDFs set the errors (then `chi2/dof` ≈ 1 means the model explains the curve).
+    pub weighted: bool,
+    /// Model error ε: the standard deviation of `ln σ²` added in quadrature to every point's
+    /// EDF error so that `χ²/dof` of the fit is 1 (0 when the EDF errors alone explain the
+    /// residuals; ε/2 is the relative ADEV misfit). Without EDF, NaN.
+    pub model_error: f64,
+}
+
+impl NoiseFit {
+    /// `chi2 / dof` (NaN if `dof == 0`).
+    pub fn reduced_chi2(&self) -> f64 {
+        if self.dof == 0 { f64::NAN } else { self.chi2 / self.dof as f64 }
+    }
+
+    /// Intervals `[lo, hi]` of the five coefficients for `z` standard uncertainties of the
+    /// variance weights: `sqrt(max(c − z·sd, 0)/f)` to `sqrt((c + z·sd)/f)`, SI of the rate.
+    /// A term outside the model gets `[0, sqrt(z·sd/f)]`; a disabled term `[0, 0]`.
+    pub fn intervals(&self, z: f64) -> [(f64, f64); 5] {
+        let f = term_factors();
+        let mut out = [(0.0, 0.0); 5];
+        for j in 0..5 {
+            let (c, sd) = (self.variance_weights[j], self.weight_sd[j]);
+            out[j] = (((c - z * sd).max(0.0) / f[j]).sqrt(), ((c + z * sd) / f[j]).sqrt());
+        }
+        out
+    }
+}
+
+/// Basis `τ^{p_j}` of the five terms.
+fn basis(t: f64) -> [f64; 5] {
+    let mut g = [0.0; 5];
+    for j in 0..5 {
+        g[j] = t.powi(TERM_EXPONENTS[j]);
+    }
+    g
+}
+
+/// The log-variance data of a fit: `y_i = ln σ̂²_i − E[ln χ²/edf]`, their standard deviations
+/// `s_i` and the Cholesky factor `L` of their covariance `C_il = s_i s_l ρ_il`,
+/// `ρ_il = exp(−|log₂(τ_i/τ_l)| / CORRELATION_OCTAVES)`; residuals are whitened by `L⁻¹`, so
+/// χ² = rᵀ C⁻¹ r (generalised least squares).
+struct LogData {
+    y: Vec<f64>,
+    /// log₂ τ
+    lt: Vec<f64>,
+    g: Vec<[f64; 5]>,
+    s: Vec<f64>,
+    chol: DMatrix<f64>,
+}
+
+impl LogData {
+    fn new(y: Vec<f64>, lt: Vec<f64>, g: Vec<[f64; 5]>, s: Vec<f64>) -> Result<Self> {
+        let n = y.len();
+        let c = DMatrix::from_fn(n, n, |i, l| s[i] * s[l] * (-(lt[i] - lt[l]).abs() / CORRELATION_OCTAVES).exp());
+        let chol = c
+            .cholesky()
+            .ok_or_else(|| Error::OutOfRange { arg: "taus", message: "must be distinct averaging times".into() })?
+            .l();
+        Ok(Self { y, lt, g, s, chol })
+    }
+
+    fn with_sd(&self, s: Vec<f64>) -> Result<Self> {
+        Self::new(self.y.clone(), self.lt.clone(), self.g.clone(), s)
+    }
+
+    /// `L⁻¹ v`
+    fn whiten(&self, v: DVector<f64>) -> DVector<f64> {
+        self.chol.solve_lower_triangular(&v).unwrap_or_else(|| DVector::from_element(v.len(), f64::NAN))
+    }
+
+    fn residuals(&self, c: &[f64; 5]) -> DVector<f64> {
+        DVector::from_fn(self.y.len(), |i, _| self.y[i] - model_at(c, &self.g[i]).ln())
+    }
+
+    fn chi2(&self, c: &[f64; 5]) -> f64 {
+        self.whiten(self.residuals(c)).norm_squared()
+    }
+
+    /// Covariance `(J̃ᵀJ̃)⁻¹` of the variance weights of `cols` at `c`, `J̃ = L⁻¹J`,
+    /// `J_ia = τ_i^{p_a} / M_i`. `None` if singular.
+    fn covariance(&self, c: &[f64; 5], cols: &[usize]) -> Option<DMatrix<f64>> {
+        let (n, k) = (self.y.len(), cols.len());
+        let mut j = DMatrix::zeros(n, k);
+        for i in 0..n {
+            let m = model_at(c, &self.g[i]);
+            for (a, &col) in cols.iter().enumerate() {
+                j[(i, a)] = self.g[i][col] / m;
+            }
+        }
+        let jw = self.chol.solve_lower_triangular(&j)?;
+        (jw.transpose() * jw).try_inverse()
+    }
+
+    /// Levenberg–Marquardt in `θ_j = ln c_j` over the terms `cols` (positivity built in).
+    /// `None` if a term's share of the model falls below 1e-9 at every τ (its optimum is at
+    /// c_j = 0: the support without it gives the same fit) or the iteration fails.
+    fn fit_support(&self, cols: &[usize]) -> Option<([f64; 5], f64)> {
+        let (n, k) = (self.y.len(), cols.len());
+        // start: each term at 1/k of the largest value that stays below every data point
+        let mut c = [0.0; 5];
+        for &j in cols {
+            let cap = (0..n).map(|i| self.y[i].exp() / self.g[i][j]).fold(f64::INFINITY, f64::min);
+            c[j] = cap / k as f64;
+        }
+        if cols.iter().any(|&j| !(c[j].is_finite() && c[j] > 0.0)) {
+            return None;
+        }
+        let mut chi2 = self.chi2(&c);
+        let mut lambda = 1e-3;
+        for _ in 0..500 {
+            let r = self.whiten(self.residuals(&c));
+            let mut jac = DMatrix::zeros(n, k);
+            for i in 0..n {
+                let m = model_at(&c, &self.g[i]);
+                for (a, &j) in cols.iter().enumerate() {
+                    jac[(i, a)] = -c[j] * self.g[i][j] / m;
+                }
+            }
+            let jac = self.chol.solve_lower_triangular(&jac)?;
+            let jtj = jac.transpose() * &jac;
+            let jtr = jac.transpose() * r;
+            let mut accepted = false;
+            for _ in 0..30 {
+                let mut a = jtj.clone();
+                for d in 0..k {
+                    a[(d, d)] += lambda * jtj[(d, d)].max(1e-300);
+                }
+                let step = a.lu().solve(&(-&jtr))?;
+                let mut trial = c;
+                for (idx, &j) in cols.iter().enumerate() {
+                    trial[j] = c[j] * step[idx].clamp(-30.0, 30.0).exp();
+                }
+                let t2 = self.chi2(&trial);
+                if t2.is_finite() && t2 <= chi2 {
+                    let done = chi2 - t2 <= 1e-13 * chi2.max(1e-300) && step.amax() < 1e-9;
+                    c = trial;
+                    chi2 = t2;
+                    lambda = (lambda / 3.0).max(1e-12);
+                    accepted = true;
+                    if done {
+                        return self.check_shares(c, cols).map(|c| (c, chi2));
+                    }
+                    break;
+                }
+                lambda *= 4.0;
+            }
+            if !accepted {
+                break; // no descent left: at the optimum to rounding
+            }
+        }
+        self.check_shares(c, cols).map(|c| (c, chi2))
+    }
+
+    fn check_shares(&self, c: [f64; 5], cols: &[usize]) -> Option<[f64; 5]> {
+        for &j in cols {
+            let share = (0..self.y.len()).map(|i| c[j] * self.g[i][j] / model_at(&c, &self.g[i])).fold(0.0, f64::max);
+            if !(share >= 1e-9) {
+                return None;
+            }
+        }
+        Some(c)
+    }
+}
+
+/// Fit of the five-term model to an ADEV curve on the log of the Allan variance.
 ///
-/// Minimises Σ_i ((σ²_i − Σ_j c_j τ_i^{p_j}) / u_i)² over c_j ≥ 0, where the standard
-/// uncertainty of the Allan variance is u_i = σ²_i·sqrt(2/edf_i) (chi-squared with edf_i
-/// degrees of freedom), or u_i = σ²_i (relative weighting) when `edf` is `None`. Terms with
-/// `enabled[j] == false` are held at zero. The NNLS optimum is found exactly by trying every
-/// support set (2⁵ = 32 small solves) and keeping the best one whose coefficients are all
-/// positive; the fit is then repeated three times with the weights taken from the fitted
-/// model instead of the observed points. `taus` in s, `adev` in the rate units `U`; returns the coefficients in SI.
-pub fn fit_noise_model(taus: &[f64], adev: &[f64], edf: Option<&[f64]>, enabled: [bool; 5]) -> Result<NoiseCoefficients> {
+/// Minimises `χ² = Σ_i ((ln σ̂²_i − b_i − ln Σ_j c_j τ_i^{p_j}) / s_i)²` over `c_j ≥ 0`, where
+/// `b_i, s_i²` = [`log_chi2_moments`]`(edf_i)` are the mean and variance of the log of a
+/// chi-squared variance estimate with `edf_i` degrees of freedom (≈ −1/edf, 2/edf); without
+/// `edf`, `b_i = 0, s_i = 1`. The log residual has the same spread wherever the model sits,
+/// so the fit has no pull towards overshooting or undershooting the data (the variance-space
+/// fit it replaces weighted points by the model itself, which made overshoot cheap and put
+/// the curve 3–15× above the data: see docs/allan.md). Every support set of the enabled terms
+/// is fitted by Levenberg–Marquardt in `ln c_j` (positivity exact); a set whose optimum
+/// drives a term to zero is dropped (the smaller set gives the same fit), and the model kept
+/// is the one with the least `χ² + 2k` (Akaike: a term must lower χ² by more than 2 to be
+/// kept). `taus` in s, `adev` in the rate units `U`; coefficients in SI of `U`.
+pub fn fit_noise_model(taus: &[f64], adev: &[f64], edf: Option<&[f64]>, enabled: [bool; 5]) -> Result<NoiseFit> {
     check_curve(taus, adev)?;
     if let Some(e) = edf {
         if e.len() != taus.len() {
@@ -139,57 +349,111 @@ pub fn fit_noise_model(taus: &[f64], adev: &[f64], edf: Option<&[f64]>, enabled:
             return Err(Error::OutOfRange { arg: "edf", message: format!("must be > 0, got {bad}") });
         }
     }
-    let mut c = nnls_exhaustive(taus, adev, edf, enabled, None);
-    // Weights from the observed σ² favour low points (a downward bias); refit with weights
-    // from the model curve, which does not depend on each point's own scatter.
-    for _ in 0..3 {
-        let model: Vec<f64> = taus.iter().map(|&t| (0..5).map(|j| c[j] * t.powi(TERM_EXPONENTS[j])).sum()).collect();
-        if model.iter().any(|&v| v.is_nan() || v <= 0.0) {
-            break;
-        }
-        c = nnls_exhaustive(taus, adev, edf, enabled, Some(&model));
+    let n = taus.len();
+    let mut y = Vec::with_capacity(n);
+    let mut var_edf = Vec::with_capacity(n);
+    for i in 0..n {
+        let (b, v) = edf.map_or((0.0, 1.0), |e| log_chi2_moments(e[i]));
+        y.push((adev[i] * adev[i]).ln() - b);
+        var_edf.push(v);
     }
-    Ok(NoiseCoefficients::from_variance_weights(c))
+    let lt: Vec<f64> = taus.iter().map(|t| t.log2()).collect();
+    let g: Vec<[f64; 5]> = taus.iter().map(|&t| basis(t)).collect();
+    let base = LogData::new(y, lt, g, var_edf.iter().map(|v| v.sqrt()).collect())?;
+    let (mut c, mut cols) = select_model(&base, enabled, n, edf.is_some())?;
+    let chi2_edf = base.chi2(&c);
+    let mut data = base.with_sd(base.s.clone())?;
+    let mut model_error = if edf.is_some() { 0.0 } else { f64::NAN };
+    if edf.is_some() && n > cols.len() && chi2_edf > (n - cols.len()) as f64 {
+        // The EDF errors alone do not explain the residuals: the five-term model misses the
+        // curve (a band-limited flicker, a quantizer input moving less than one LSB per
+        // sample, ...). Without a model-error term the most precise points (short τ, EDF
+        // ~1e5) pull the whole fit to their misfit. ε² is added to every point's variance
+        // (same correlation) and solved for χ²(ε) = dof by bisection, alternating with the fit.
+        for _ in 0..20 {
+            let dof = (n - cols.len()) as f64;
+            let r = base.residuals(&c);
+            let excess = |e2: f64| -> Result<f64> {
+                let d = base.with_sd(var_edf.iter().map(|v| (v + e2).sqrt()).collect())?;
+                Ok(d.whiten(r.clone()).norm_squared() - dof)
+            };
+            if excess(0.0)? <= 0.0 {
+                break;
+            }
+            let (mut lo, mut hi) = (0.0, r.norm_squared() / dof + 1.0);
+            for _ in 0..60 {
+                let mid = 0.5 * (lo + hi);
+                if excess(mid)? > 0.0 { lo = mid } else { hi = mid }
+            }
+            let e = hi.sqrt();
+            let converged = (e - model_error).abs() <= 1e-4 * e;
+            model_error = e;
+            data = base.with_sd(var_edf.iter().map(|v| (v + hi).sqrt()).collect())?;
+            (c, cols) = select_model(&data, enabled, n, true)?;
+            if converged {
+                break;
+            }
+        }
+    }
+    // goodness of fit against the EDF errors alone (or the plain χ² without EDF)
+    let chi2 = base.chi2(&c);
+    let dof = n - cols.len();
+    let scale = if edf.is_some() || dof == 0 { 1.0 } else { chi2 / dof as f64 };
+    let mut sd = [0.0; 5];
+    if let Some(inv) = data.covariance(&c, &cols) {
+        for (a, &j) in cols.iter().enumerate() {
+            sd[j] = (inv[(a, a)].max(0.0) * scale).sqrt();
+        }
+    } else {
+        for &j in &cols {
+            sd[j] = f64::INFINITY;
+        }
+    }
+    for j in (0..5).filter(|&j| enabled[j] && !cols.contains(&j)) {
+        let mut with = cols.clone();
+        with.push(j);
+        sd[j] = match data.covariance(&c, &with) {
+            Some(inv) => (inv[(cols.len(), cols.len())].max(0.0) * scale).sqrt(),
+            None => f64::INFINITY,
+        };
+    }
+    let mut support = [false; 5];
+    for &j in &cols {
+        support[j] = true;
+    }
+    Ok(NoiseFit {
+        coefficients: NoiseCoefficients::from_variance_weights(c),
+        variance_weights: c,
+        weight_sd: sd,
+        support,
+        chi2,
+        dof,
+        weighted: edf.is_some(),
+        model_error,
+    })
 }
 
-/// Exact NNLS over all support sets; `model` (σ² per tau) sets the weights if given, else the
-/// observed σ² does. Returns the variance weights c_j of σ² = Σ c_j τ^{p_j}.
-fn nnls_exhaustive(taus: &[f64], adev: &[f64], edf: Option<&[f64]>, enabled: [bool; 5], model: Option<&[f64]>) -> [f64; 5] {
-    let n = taus.len();
-    let mut a = DMatrix::zeros(n, 5);
-    let mut b = DVector::zeros(n);
-    for i in 0..n {
-        let var = adev[i] * adev[i];
-        let scale = model.map_or(var, |m| m[i]);
-        let u = match edf {
-            Some(e) => scale * (2.0 / e[i]).sqrt(),
-            None => scale,
-        };
-        b[i] = var / u;
-        for j in 0..5 {
-            a[(i, j)] = taus[i].powi(TERM_EXPONENTS[j]) / u;
-        }
-    }
-    let mut best = ([0.0; 5], b.norm_squared());
+fn model_at(c: &[f64; 5], g: &[f64; 5]) -> f64 {
+    (0..5).map(|j| c[j] * g[j]).sum()
+}
+
+/// Fits every support set of the enabled terms and keeps the best by Akaike's criterion.
+fn select_model(data: &LogData, enabled: [bool; 5], n: usize, weighted: bool) -> Result<([f64; 5], Vec<usize>)> {
+    let mut best: Option<([f64; 5], f64, Vec<usize>)> = None;
     for mask in 1u32..32 {
         let cols: Vec<usize> = (0..5).filter(|&j| mask & (1 << j) != 0).collect();
-        if cols.iter().any(|&j| !enabled[j]) {
+        if cols.iter().any(|&j| !enabled[j]) || cols.len() >= n {
             continue;
         }
-        let Some(sol) = lstsq(&a, &b, &cols) else { continue };
-        if sol.iter().any(|&v| v.is_nan() || v <= 0.0) {
-            continue;
-        }
-        let mut c = [0.0; 5];
-        for (k, &j) in cols.iter().enumerate() {
-            c[j] = sol[k];
-        }
-        let resid = (&a * DVector::from_row_slice(&c) - &b).norm_squared();
-        if resid < best.1 {
-            best = (c, resid);
+        let Some((c, chi2)) = data.fit_support(&cols) else { continue };
+        // Akaike: χ² + 2k with known (EDF) errors; n·ln(χ²/n) + 2k when the scatter is unknown
+        let score = if weighted { chi2 } else { n as f64 * (chi2.max(1e-300) / n as f64).ln() } + 2.0 * cols.len() as f64;
+        if best.as_ref().is_none_or(|b| score < b.1) {
+            best = Some((c, score, cols));
         }
     }
-    best.0
+    best.map(|(c, _, cols)| (c, cols))
+        .ok_or_else(|| Error::NoConvergence { what: "Allan noise fit", message: "no enabled term fits the curve".into() })
 }
 
 /// Slope-line method: each coefficient is read off the straight line of its slope drawn

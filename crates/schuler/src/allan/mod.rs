@@ -19,4 +19,4 @@ pub mod row_sums;
 
 pub use dev::{deviation_from_phase, deviation_from_phase_rows, deviation_from_rate, m_grid, phase_from_rate, Deviation, Grid};
 pub use edf::{edf_greenhall, edf_simple, edf_total};
-pub use identify::{fit_noise_model, slope_method, term_factors, NoiseCoefficients, TERM_EXPONENTS};
+pub use identify::{digamma, fit_noise_model, log_chi2_moments, slope_method, term_factors, trigamma, NoiseCoefficients, NoiseFit, TERM_EXPONENTS};
