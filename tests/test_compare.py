@@ -21,7 +21,7 @@ import pytest
 from click.testing import CliRunner
 
 from schuler import trajectory as tr
-from schuler.attitude import dcm_from_euler, euler_from_quat, quat_from_euler, quat_from_rotvec, quat_multiply
+from schuler.attitude import dcm_from_euler, dcm_from_quat, euler_from_quat, quat_from_dcm, quat_from_euler, quat_from_rotvec, quat_multiply
 from schuler.cli import main
 from schuler.earth import dcm_ecef_to_ned, ned_to_lla
 from schuler.evaluation import Track, bins, cep_normal, compare, compare_files, read_track
@@ -39,6 +39,7 @@ R0, C_M_H, D0 = 5.0, 36.0, -2.0  # m, m/h, m (down: the solution is 2 m high)
 C = C_M_H / 3600.0  # m/s
 V_BIAS = np.array([0.03, -0.02, 0.01])  # m/s NED
 D_ROLL, D_PITCH, D_YAW = math.radians(0.1), math.radians(-0.05), math.radians(0.3)
+PHI = np.array([1e-3, -2e-3, 3e-3])  # rad, NED rotation error
 
 
 @pytest.fixture(scope="module")
@@ -59,8 +60,9 @@ def _displaced(ref: tr.ImuData, *, attitude: str = "euler") -> dict[str, np.ndar
     v_n = np.einsum("kij,kj->ki", c, ref.v_n + V_BIAS)
     if attitude == "euler":
         q = quat_from_euler(roll=ref.roll + D_ROLL, pitch=ref.pitch + D_PITCH, yaw=ref.yaw + D_YAW)
-    else:
-        q = quat_multiply(quat_from_rotvec(np.array([1e-3, -2e-3, 3e-3])), ref.q_nb)
+    else:  # c_ne(ref) c_eb(sol) = exp([phi x]) c_nb(ref), written in the solution's own NED
+        c_nb = np.einsum("kij,kjl->kil", c, dcm_from_quat(quat_multiply(quat_from_rotvec(PHI), ref.q_nb)))
+        q = quat_from_dcm(c_nb)
     return {"t": t, "lat": lat, "lon": lon, "alt": alt, "v_n": v_n, "q_nb": q}
 
 
@@ -110,10 +112,16 @@ def test_known_errors_give_the_closed_form_statistics(figure8: tr.ImuData) -> No
 
 
 def test_attitude_error_as_a_rotation_in_ned(figure8: tr.ImuData) -> None:
-    # c_nb_sol = exp([phi x]) c_nb_ref  =>  att_err_rotvec_n = phi
+    # c_ne(ref) c_eb(sol) = exp([phi x]) c_nb(ref)  =>  att_err_rotvec_n = phi; the Euler
+    # differences, each attitude in its own NED, differ by the frames' angle (position error / R)
     res = compare(_displaced(figure8, attitude="rotvec"), figure8)
-    assert res.att_err_rotvec_n is not None
-    np.testing.assert_allclose(res.att_err_rotvec_n, np.tile([1e-3, -2e-3, 3e-3], (N + 1, 1)), rtol=0, atol=1e-12)
+    assert res.att_err_rotvec_n is not None and res.att_err is not None
+    np.testing.assert_allclose(res.att_err_rotvec_n, np.tile(PHI, (N + 1, 1)), rtol=0, atol=1e-12)
+    frames = (R0 + C * T_END) / 6.36e6  # rad, the largest angle between the two NED frames
+    carried = np.column_stack(euler_from_quat(quat_multiply(quat_from_rotvec(PHI), figure8.q_nb)))
+    expected = np.angle(np.exp(1j * (carried - np.column_stack([figure8.roll, figure8.pitch, figure8.yaw]))))
+    gap = np.max(np.abs(res.att_err - expected))
+    assert 0.3 * frames < gap < 1.5 * frames
 
 
 def test_identical_tracks_have_no_error(figure8: tr.ImuData) -> None:
@@ -152,7 +160,34 @@ def test_interpolation_across_the_antimeridian_is_right() -> None:
     east = res.pos_err_ned[:, 1]
     assert np.all((-1.01 * lead < east) & (east < -0.99 * lead)) and np.max(np.abs(res.pos_err_ned[:, 0])) < 1e-9
     assert res.stats[0].series["vertical"].max_abs < 1e-7
-    assert np.max(np.abs(res.vel_err_ned)) < 1e-8 and np.max(np.abs(res.att_err)) < 1e-12
+    # velocity is interpolated in ECEF, where it turns by L/R per step: the chord shortens it by
+    # v (L/R)^2 / 8 at mid-sample (4.8e-8 m/s at 250 m/s, L = 250 m)
+    assert np.max(np.abs(res.vel_err_ned)) <= 1.01 * 250.0 * (250.0 / 6378137.0) ** 2 / 8
+    assert np.max(np.abs(res.att_err)) < 1e-12
+
+
+def test_interpolation_over_the_pole() -> None:
+    # Circling over the north pole (20 km radius, 10 min period, ~210 m/s): between two 1 s
+    # samples next to the pole the longitude, the NED frame and the heading turn by up to tens
+    # of degrees, so lat/lon or NED-component interpolation would fail; the ECEF chord, the
+    # ECEF velocity and the slerp of q_eb stay within the manoeuvre's a dt^2/8 terms.
+    d = tr.polar_circling(rate_hz=2.0, duration=600.0, roll_amplitude=0.0)
+    sol = {k: getattr(d, k)[0::2] for k in ("t", "lat", "lon", "alt", "v_n", "q_nb")}  # 1 Hz
+    ref = {k: getattr(d, k)[1::2] for k in ("t", "lat", "lon", "alt", "v_n", "q_nb")}  # the half-seconds
+    near = np.degrees(np.abs(np.diff(np.unwrap(sol["lon"])))).max()
+    assert near > 20.0  # deg of longitude in one solution step
+    res = compare(sol, ref)
+    assert res.n_used == 600
+    # Linear interpolation misses the mid-sample value by f'' dt^2 / 8, which the 2 Hz truth's
+    # second difference about that sample gives: (f[k-1] - 2 f[k] + f[k+1]) / 2 (step dt/2).
+    assert d.r_e is not None and d.v_e is not None
+    for x, err in ((d.r_e, res.pos_err_ned), (d.v_e, res.vel_err_ned)):
+        second = np.linalg.norm(x[:-2:2] - 2 * x[1:-1:2] + x[2::2], axis=1) / 2
+        e = np.linalg.norm(err, axis=1)
+        assert np.all(e <= 1.02 * second + 1e-9), np.max(e / second)
+        assert np.max(e) > 0.5 * np.max(second)  # the bound is tight: interpolation happened
+    assert np.max(np.abs(res.pos_err_ned[:, 2])) < 1e-3 and res.stats[0].series["horizontal"].max_abs < 0.3  # m
+    assert np.max(np.linalg.norm(res.att_err_rotvec_n, axis=1)) < 1e-5  # rad
 
 
 def test_interpolation_error_within_the_linear_bound(figure8: tr.ImuData) -> None:

@@ -13,8 +13,11 @@ Signs, frames and units (one definition, used by every number here):
 - Attitude error ``att_err`` (m, 3) rad: the differences of the Z-Y-X Euler angles
   ``[roll_sol − roll_ref, pitch_sol − pitch_ref, yaw_sol − yaw_ref]``, roll and heading wrapped
   to (−π, π]; each attitude is the body relative to its own local level, as the files give it.
-  ``att_err_rotvec_n`` (m, 3) rad is the same error as one small rotation in NED:
-  ``c_nb_sol = exp([φ×]) c_nb_ref`` (north tilt, east tilt, heading).
+  ``att_err_rotvec_n`` (m, 3) rad is the error as one rotation in the reference's NED frame,
+  the solution's attitude carried there through ECEF: ``c_ne(ref) c_eb(sol) = exp([φ×])
+  c_nb(ref)`` (north tilt, east tilt, heading; well defined next to the poles, where a small
+  position difference turns the local NED frame a lot). It differs from the Euler differences
+  by the angle between the two NED frames, about the position error / R.
 - The solution is interpolated to the reference's epochs over their common span: latitude and
   longitude along the ECEF chord between the two samples' zero-height points (right across
   ±180° longitude and over the poles), height linearly on its own; velocity
@@ -418,39 +421,59 @@ def _check_time_bases(sol: Track, ref: Track) -> None:
         )
 
 
-def _slerp(q: FloatArray, i: np.ndarray[Any, Any], s: FloatArray) -> FloatArray:
-    """Slerp between ``q[i]`` and ``q[i+1]`` at fractions ``s``: ``q_i ⊗ exp(s log(q_i* ⊗
-    q_{i+1}))`` (the body-frame increment; the logarithm takes the short way, θ ≤ π)."""
+def _slerp2(qa: FloatArray, qb: FloatArray, s: FloatArray) -> FloatArray:
+    """Slerp from ``qa`` to ``qb`` (m, 4) at fractions ``s`` (m,): ``qa ⊗ exp(s log(qa* ⊗ qb))``
+    (the body-frame increment; the logarithm takes the short way, θ ≤ π)."""
     from schuler.attitude import quat_conjugate, quat_from_rotvec, quat_multiply, quat_normalize, rotvec_from_quat
 
-    qa, qb = q[i], q[i + 1]
     rv = rotvec_from_quat(quat_multiply(quat_conjugate(qa), qb))
     return quat_normalize(quat_multiply(qa, quat_from_rotvec(rv * s[:, None])))
 
 
 def _interpolate(sol: Track, t: FloatArray) -> dict[str, FloatArray | None]:
-    """The solution at times ``t`` inside its span (linear in ECEF for lat/lon, linear height,
-    linear NED velocity, slerped attitude)."""
-    from schuler.earth import ecef_to_lla, lla_to_ecef
+    """The solution at times ``t`` inside its span: ``lat, lon`` along the ECEF chord of the
+    zero-height points, ``alt`` linear, ``v_e`` (velocity resolved in ECEF) linear in ECEF,
+    ``q_nb`` at the interpolated position from the slerp of ``q_eb = q_en ⊗ q_nb``. Velocity and
+    attitude are interpolated in the earth-fixed frame because the NED frame turns by the
+    longitude step between samples, which is large next to a pole."""
+    from schuler.attitude import quat_from_dcm, quat_multiply
+    from schuler.earth import dcm_ecef_to_ned, ecef_to_lla, lla_to_ecef
 
     ts = sol.t
     if ts.shape[0] == 1:  # a single epoch: only t == ts[0] can be asked for
-        rep = np.zeros(t.shape[0], dtype=np.intp)
-        return {"lat": sol.lat[rep], "lon": sol.lon[rep], "alt": sol.alt[rep],
-                "v_n": None if sol.v_n is None else sol.v_n[rep], "q_nb": None if sol.q_nb is None else sol.q_nb[rep]}  # fmt: skip
-    i = np.clip(np.searchsorted(ts, t, side="right") - 1, 0, ts.shape[0] - 2)
-    s = (t - ts[i]) / (ts[i + 1] - ts[i])
+        i = np.zeros(t.shape[0], dtype=np.intp)
+        j, s = i, np.zeros(t.shape[0])
+    else:
+        i = np.clip(np.searchsorted(ts, t, side="right") - 1, 0, ts.shape[0] - 2)
+        j = i + 1
+        s = (t - ts[i]) / (ts[j] - ts[i])
     # The chord between the two samples' zero-height points, so that the angle along the step
     # advances linearly in time as linear lat/lon interpolation would (a chord between points at
     # different heights would lean toward the higher one by Δh·L/(4R) for a step L); the chord's
     # sag stays out of the height, which is interpolated on its own.
-    r_e = lla_to_ecef(sol.lat, sol.lon, np.zeros_like(sol.alt))
-    r = r_e[i] + s[:, None] * (r_e[i + 1] - r_e[i])
-    lat, lon, _sag = ecef_to_lla(r)
-    alt = sol.alt[i] + s * (sol.alt[i + 1] - sol.alt[i])
-    v = None if sol.v_n is None else sol.v_n[i] + s[:, None] * (sol.v_n[i + 1] - sol.v_n[i])
-    q = None if sol.q_nb is None else _slerp(sol.q_nb, i, s)
-    return {"lat": np.asarray(lat), "lon": np.asarray(lon), "alt": alt, "v_n": v, "q_nb": q}
+    zero = np.zeros(i.shape[0])
+    r_a = lla_to_ecef(sol.lat[i], sol.lon[i], zero)
+    r_b = lla_to_ecef(sol.lat[j], sol.lon[j], zero)
+    lat, lon, _sag = ecef_to_lla(r_a + s[:, None] * (r_b - r_a))
+    lat, lon = np.asarray(lat).reshape(-1), np.asarray(lon).reshape(-1)
+    alt = sol.alt[i] + s * (sol.alt[j] - sol.alt[i])
+    out: dict[str, FloatArray | None] = {"lat": lat, "lon": lon, "alt": alt, "v_e": None, "q_nb": None, "q_eb": None}
+    if sol.v_n is None and sol.q_nb is None:
+        return out
+    c_ne_a = dcm_ecef_to_ned(sol.lat[i], sol.lon[i]).reshape(-1, 3, 3)
+    c_ne_b = dcm_ecef_to_ned(sol.lat[j], sol.lon[j]).reshape(-1, 3, 3)
+    if sol.v_n is not None:  # v_e = c_en v_n = c_ne^T v_n
+        v_a = np.einsum("kji,kj->ki", c_ne_a, sol.v_n[i])
+        v_b = np.einsum("kji,kj->ki", c_ne_b, sol.v_n[j])
+        out["v_e"] = v_a + s[:, None] * (v_b - v_a)
+    if sol.q_nb is not None:  # q_eb = q_en ⊗ q_nb with q_en the quaternion of c_en = c_ne^T
+        q_a = quat_multiply(quat_from_dcm(np.swapaxes(c_ne_a, 1, 2)), sol.q_nb[i])
+        q_b = quat_multiply(quat_from_dcm(np.swapaxes(c_ne_b, 1, 2)), sol.q_nb[j])
+        q_eb = _slerp2(q_a, q_b, s)
+        q_ne = quat_from_dcm(dcm_ecef_to_ned(lat, lon).reshape(-1, 3, 3))
+        out["q_nb"] = quat_multiply(q_ne, q_eb)
+        out["q_eb"] = q_eb
+    return out
 
 
 def _wrap(a: FloatArray) -> FloatArray:
@@ -493,7 +516,7 @@ def compare(
     relative, see :data:`ABSOLUTE_TIME_THRESHOLD`), no common time span, fewer than one
     reference epoch in it, a window with no epoch.
     """
-    from schuler.attitude import euler_from_quat, quat_conjugate, quat_multiply, rotvec_from_quat
+    from schuler.attitude import euler_from_quat, quat_conjugate, quat_from_dcm, quat_multiply, rotvec_from_quat
     from schuler.earth import dcm_ecef_to_ned, lla_to_ned
 
     sol = track(solution, name="solution")
@@ -532,11 +555,9 @@ def compare(
     horizontal = np.hypot(pos[:, 0], pos[:, 1])
     vertical = -pos[:, 2]
     vel = None
-    if si["v_n"] is not None and ref.v_n is not None:
-        c_ne_ref = dcm_ecef_to_ned(lat_r, lon_r)
-        c_ne_sol = dcm_ecef_to_ned(si["lat"], si["lon"])
-        v_sol_in_ref = np.einsum("kij,kjl,kl->ki", c_ne_ref, np.swapaxes(c_ne_sol, 1, 2), si["v_n"])
-        vel = v_sol_in_ref - ref.v_n[idx]
+    v_e = si["v_e"]
+    if v_e is not None and ref.v_n is not None:  # c_ne(ref) v_e(sol) − v_n(ref)
+        vel = np.einsum("kij,kj->ki", dcm_ecef_to_ned(lat_r, lon_r).reshape(-1, 3, 3), v_e) - ref.v_n[idx]
     att = rot = None
     q_s = si["q_nb"]
     if q_s is not None and ref.q_nb is not None:
@@ -545,7 +566,12 @@ def compare(
         er = np.column_stack(euler_from_quat(q_r))
         d = es - er
         att = np.column_stack([_wrap(d[:, 0]), d[:, 1], _wrap(d[:, 2])])
-        rot = rotvec_from_quat(quat_multiply(q_s, quat_conjugate(q_r))).reshape(-1, 3)
+        # φ_n = c_ne(ref) log(q_eb_sol ⊗ q_eb_ref*): the solution's attitude carried into the
+        # reference's NED frame, exp([φ_n×]) = c_ne(ref) c_eb(sol) c_bn(ref)
+        c_ne_r = dcm_ecef_to_ned(lat_r, lon_r).reshape(-1, 3, 3)
+        q_eb_r = quat_multiply(quat_from_dcm(np.swapaxes(c_ne_r, 1, 2)), q_r)
+        phi_e = rotvec_from_quat(quat_multiply(si["q_eb"], quat_conjugate(q_eb_r))).reshape(-1, 3)
+        rot = np.einsum("kij,kj->ki", c_ne_r, phi_e)
     t0 = float(t[0])
     rel = t - t0
     result_series = {"north": pos[:, 0], "east": pos[:, 1], "down": pos[:, 2], "horizontal": horizontal, "vertical": vertical}
