@@ -559,8 +559,8 @@ def compare(
     if v_e is not None and ref.v_n is not None:  # c_ne(ref) v_e(sol) − v_n(ref)
         vel = np.einsum("kij,kj->ki", dcm_ecef_to_ned(lat_r, lon_r).reshape(-1, 3, 3), v_e) - ref.v_n[idx]
     att = rot = None
-    q_s = si["q_nb"]
-    if q_s is not None and ref.q_nb is not None:
+    q_s, q_eb_s = si["q_nb"], si["q_eb"]
+    if q_s is not None and q_eb_s is not None and ref.q_nb is not None:
         q_r = ref.q_nb[idx]
         es = np.column_stack(euler_from_quat(q_s))
         er = np.column_stack(euler_from_quat(q_r))
@@ -570,7 +570,7 @@ def compare(
         # reference's NED frame, exp([φ_n×]) = c_ne(ref) c_eb(sol) c_bn(ref)
         c_ne_r = dcm_ecef_to_ned(lat_r, lon_r).reshape(-1, 3, 3)
         q_eb_r = quat_multiply(quat_from_dcm(np.swapaxes(c_ne_r, 1, 2)), q_r)
-        phi_e = rotvec_from_quat(quat_multiply(si["q_eb"], quat_conjugate(q_eb_r))).reshape(-1, 3)
+        phi_e = rotvec_from_quat(quat_multiply(q_eb_s, quat_conjugate(q_eb_r))).reshape(-1, 3)
         rot = np.einsum("kij,kj->ki", c_ne_r, phi_e)
     t0 = float(t[0])
     rel = t - t0
