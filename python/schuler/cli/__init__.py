@@ -42,6 +42,6 @@ def main() -> None:
 
 
 # Register the commands (each module decorates onto `main`).
-from schuler.cli import allan, bench, compare, demo, earth, imu, navigate, trajectory  # noqa: E402,F401
+from schuler.cli import allan, bench, compare, convert, demo, earth, imu, navigate, trajectory  # noqa: E402,F401
 
 __all__ = ["main"]
