@@ -165,7 +165,7 @@ def test_unix_epoch_time_intervals_are_resolved(tmp_path: Path) -> None:
     res = float(np.spacing(t0 + t[-1]))  # 2.4e-7 s: the double's resolution at 1.7e9 s
     reader = open_imu_log(p)
     list(reader)
-    assert reader.time_resolution == res
+    assert reader.time_resolution == res and lg.time_resolution == res
     assert np.max(np.abs(lg.dt - DT)) <= res  # the intervals are as good as the doubles allow
     # Integer nanoseconds are exact.
     ns = (np.int64(1_700_000_000) * 10**9 + np.arange(N + 1, dtype=np.int64) * 10_000_000)

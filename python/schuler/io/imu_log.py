@@ -214,6 +214,11 @@ class ImuLog:
     truth: dict[str, FloatArray]
     units: dict[str, str]
     columns: tuple[str, ...]
+    time_resolution: float = 0.0
+    """Resolution of the time values, s (float time: the spacing of the doubles at the largest
+    |t|, 2.4e-7 s for Unix time; integer time: one count). Intervals are known to it only."""
+    flags: dict[str, FloatArray] = field(default_factory=dict)
+    """``flags_*`` status columns (uint8) at the interval ends."""
 
     def __len__(self) -> int:
         return int(self.dt.shape[0])
@@ -786,8 +791,9 @@ def read_imu_log(path: str | Path, **kwargs: Any) -> ImuLog:
         w = np.concatenate([chunks[0].w_ib_b[:1]] + [c.w_ib_b[1:] for c in chunks])  # type: ignore[index]
         f = np.concatenate([chunks[0].f_ib_b[:1]] + [c.f_ib_b[1:] for c in chunks])  # type: ignore[index]
     alt = cat([c.alt_aiding for c in chunks]) if r.has_alt_aiding else None  # type: ignore[misc]
+    flags = {c: np.concatenate([ch.flags[c] for ch in chunks]) for c in r.flag_columns}
     return ImuLog(t=t, dt=cat([c.dt for c in chunks]), source=r.source, theta_b=theta, dv_b=dv, w_ib_b=w, f_ib_b=f,
-                  alt_aiding=alt, truth=truth, units=dict(r.units), columns=r.columns)
+                  alt_aiding=alt, truth=truth, units=dict(r.units), columns=r.columns, time_resolution=r.time_resolution, flags=flags)
 
 
 def write_imu_log(
