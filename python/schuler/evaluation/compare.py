@@ -510,7 +510,8 @@ def compare(
         Use only the reference epochs equal to a solution epoch (no interpolation: for a
         solution decimated from a log whose truth is the reference, where interpolating a
         manoeuvre at the solution's rate would add about ``a Δt²/8`` of position error, with
-        ``a`` the acceleration and ``Δt`` the solution interval). The others count as gaps.
+        ``a`` the acceleration and ``Δt`` the solution interval). The others are counted in
+        ``n_off_epochs``.
 
     Refuses (``ValueError`` naming the track): different time bases (one absolute, one
     relative, see :data:`ABSOLUTE_TIME_THRESHOLD`), no common time span, fewer than one
