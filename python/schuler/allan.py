@@ -548,7 +548,7 @@ def identify(
     ``sigma² = 3Q²/tau² + N²/tau + (2 ln2/pi)·B² + K²·tau/3 + R²·tau²/2`` on ``ln sigma²``, each
     point with the exact log-chi-squared mean and variance of its ``edf`` (``psi(edf/2) -
     ln(edf/2)``, ``psi'(edf/2)``), plus a model-error variance where the EDF errors alone do not
-    explain the residuals; all coefficients >= 0, the terms kept by Akaike's criterion (see
+    explain the residuals; all coefficients >= 0, the terms kept by Schwarz's criterion (BIC) (see
     ``docs/allan.md``). Without ``edf``, equal weights in ``ln sigma²`` and intervals from the
     residual scatter. ``method="slope"``: slope-line readings (N at tau = 1 s on the -1/2
     line, K at tau = 3 s on the +1/2 line, Q at sqrt(3) s on the -1 line, R at sqrt(2) s on the
@@ -675,9 +675,14 @@ def plot(
     units: str = "rad/s",
     title: str | None = None,
     path: str | None = None,
+    metadata: dict[str, str] | None = None,
 ) -> Any:
     """Log-log Allan-deviation figure: the curve, confidence error bars (``lo``, ``hi``), the
-    fitted asymptotes and total of ``params``, and a table of the identified parameters.
+    fitted asymptotes and total of ``params`` (the root-sum-square of the terms: variances
+    add), and a table of the identified parameters with their intervals and goodness of fit.
+    Zero deviations (noise-free data) are left off the log axis and said so. ``metadata``
+    (e.g. software version, date, command line) is printed small in the corner and written
+    into the PNG's text chunks when saving to ``path``.
 
     Uses a backend-free :class:`matplotlib.figure.Figure` (Agg canvas); saves a PNG to ``path``
     if given and returns the Figure.
@@ -692,31 +697,53 @@ def plot(
     fig = Figure(figsize=(9.0, 6.0), layout="constrained")
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(1, 1, 1)
+    pos = a > 0.0  # a zero deviation (noise-free data) has no place on a log axis
     if lo is not None and hi is not None:
         lo_a, hi_a = as_array("lo", lo), as_array("hi", hi)
-        ax.errorbar(t, a, yerr=np.vstack([a - lo_a, hi_a - a]), fmt="o", ms=3, capsize=2, color="C0", label="ADEV (1σ CI)")
+        ax.errorbar(t[pos], a[pos], yerr=np.vstack([a - lo_a, hi_a - a])[:, pos], fmt="o", ms=3, capsize=2, color="C0",
+                    label="ADEV (1σ CI)")  # fmt: skip
     else:
-        ax.loglog(t, a, "o", ms=3, color="C0", label="ADEV")
-    if params is not None:
+        ax.plot(t[pos], a[pos], "o", ms=3, color="C0", label="ADEV")
+    if params is not None and np.any(pos):
         names = ["Q (slope −1)", "N (slope −½)", "B (flat)", "K (slope +½)", "R (slope +1)"]
         for j, name in enumerate(names):
             col = params.asymptotes[:, j]
             if np.any(col > 0):
                 ax.plot(params.taus, col, "--", lw=1, label=name)
+        # the model is the root-sum-square of the terms (variances add), not the sum of the lines
         ax.plot(params.taus, params.asymptotes[:, 5], "-", color="k", lw=1.2, label="model total")
-        text = "\n".join(f"{name}: {value:.4g} {unit}" for name, value, unit in params.quoted())
-        ax.text(0.02, 0.02, text, transform=ax.transAxes, fontsize=8, family="monospace", va="bottom",
-                bbox={"facecolor": "white", "alpha": 0.85, "edgecolor": "0.7"})
+    if params is not None:
+        rows = params.quoted_intervals()
+        text = "\n".join(
+            f"{name}: {value:.4g} [{lo_v:.3g}, {hi_v:.3g}] {unit}" if math.isfinite(lo_v) else f"{name}: {value:.4g} {unit}"
+            for name, value, lo_v, hi_v, unit in rows
+        )
+        text += f"\n[{100.0 * params.confidence:.3g} % intervals]\n" + params.fit_summary().replace("; ", "\n")
+        ax.text(0.02, 0.02, text, transform=ax.transAxes, fontsize=7, family="monospace", va="bottom",
+                bbox={"facecolor": "white", "alpha": 0.85, "edgecolor": "0.7"})  # fmt: skip
     ax.set_xscale("log")
     ax.set_yscale("log")
-    top = float(np.max(hi)) if hi is not None else float(np.max(a))
-    ax.set_ylim(float(np.min(a)) / 30.0, top * 3.0)  # asymptotes far below the data are clipped
+    if np.any(pos):
+        top = float(np.max(hi)) if hi is not None else float(np.max(a))
+        ax.set_ylim(float(np.min(a[pos])) / 30.0, top * 3.0)  # asymptotes far below the data are clipped
+    else:
+        ax.set_ylim(1e-3, 1.0)
+        ax.text(0.5, 0.6, "ADEV = 0 at every τ: no noise", transform=ax.transAxes, ha="center", fontsize=12)
+    ax.set_xlim(float(np.min(t)) / 1.5, float(np.max(t)) * 1.5)
     ax.set_xlabel("averaging time τ [s]")
     ax.set_ylabel(f"Allan deviation [{units}]")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8, loc="lower right")
+    if np.any(pos):
+        ax.legend(fontsize=8, loc="lower right")
     if title:
         ax.set_title(title)
+    if metadata:
+        fig.text(0.995, 0.002, " · ".join(metadata.values()), fontsize=5, color="0.5", ha="right", va="bottom")
     if path is not None:
-        fig.savefig(path, dpi=110)
+        fig.savefig(path, dpi=110, metadata=_png_metadata(metadata))
     return fig
+
+
+def _png_metadata(metadata: dict[str, str] | None) -> dict[str, str] | None:
+    """PNG text chunks (matplotlib's Agg writer takes any key) for ``metadata``."""
+    return None if not metadata else {k: str(v) for k, v in metadata.items()}

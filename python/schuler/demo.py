@@ -162,15 +162,21 @@ def _figure8_ideal(cfg: DemoConfig) -> tuple[Table, dict[str, Any]]:
     return table, info
 
 
-def allan_axis(rate: Any, dt: float, *, kind: str) -> dict[str, Any]:
+def allan_axis(rate: Any, dt: float, *, kind: str, tau_min: float | None = None, tau_max: float | None = None) -> dict[str, Any]:
     """ADEV of one axis of rate samples (rad/s or m/s^2) at interval ``dt`` s, 1-sigma
-    confidence bars, and the identified noise parameters (:func:`schuler.allan.identify`)."""
+    confidence bars, and the identified noise parameters (:func:`schuler.allan.identify`) with
+    their 68 % intervals and goodness of fit, fitted on ``tau_min <= tau <= tau_max`` (s; all
+    tau by default)."""
     from schuler import allan as al
 
     taus, dev = al.adev(rate, dt)
     lo, hi, edf = al.confidence_interval(taus, dev, dt=dt, n_phase=len(rate) + 1)
-    params = al.identify(taus, dev, kind=kind, edf=edf)  # type: ignore[arg-type]
-    return {"taus": taus, "adev": dev, "lo": lo, "hi": hi, "params": params}
+    k = (taus >= (tau_min or 0.0)) & (taus <= (math.inf if tau_max is None else tau_max))
+    if np.count_nonzero(k) < 2:
+        raise ValueError(f"the fit range {tau_min or 0:g}..{math.inf if tau_max is None else tau_max:g} s holds "
+                         f"{np.count_nonzero(k)} of the averaging times {taus[0]:g}..{taus[-1]:g} s; it needs at least 2")  # fmt: skip
+    params = al.identify(taus[k], dev[k], kind=kind, edf=edf[k])  # type: ignore[arg-type]
+    return {"taus": taus, "adev": dev, "lo": lo, "hi": hi, "params": params, "fit_taus": taus[k]}
 
 
 def _allan_of_simulated_imu(cfg: DemoConfig) -> dict[str, Any]:
@@ -210,25 +216,64 @@ def _mc_table(results: list[Any], *, standard: bool) -> Table:
     return table
 
 
+def allan_preset_terms(spec: Any, kind: str, axis: int, dt: float) -> dict[str, float]:
+    """The IEEE 952 terms a preset's sensor ``axis`` defines, in the quoted units of
+    :func:`schuler.allan.identify` (row name -> value), from the simulator's models
+    (docs/imu.md): N = ARW/VRW (an independent quantizer of rate LSB q adds q²·dt/12 to N²),
+    B = bias instability, K = bias random walk, Q = LSB/sqrt(12) of an accumulating quantizer."""
+    if kind == "gyro":
+        c = spec.gyro
+        arw = c.per_sensor("arw_deg_rt_h")[axis]
+        if c.quant_mode == "independent":  # white rate: (lsb deg/s)²·dt/12 in (deg/sqrt(s))², x 3600 -> deg²/h
+            arw = math.sqrt(arw**2 + c.lsb_dps**2 * dt / 12.0 * 3600.0)
+        out = {"angle random walk N": arw, "bias instability B": c.per_sensor("bias_instability_dph")[axis],
+               "rate random walk K": c.per_sensor("bias_rw_dph_rt_h")[axis]}  # fmt: skip
+        if c.quant_mode == "accumulating":
+            out["angle quantization Q"] = c.lsb_urad / math.sqrt(12.0)
+        return out
+    c = spec.accel
+    vrw = c.per_sensor("vrw_m_s_rt_h")[axis]
+    if c.quant_mode == "independent":  # (lsb µg -> m/s²)²·dt/12 in (m/s/sqrt(s))², x 3600 -> (m/s)²/h
+        vrw = math.sqrt(vrw**2 + (c.lsb_ug * 1e-6 * 9.80665) ** 2 * dt / 12.0 * 3600.0)
+    out = {"velocity random walk N": vrw, "bias instability B": c.per_sensor("bias_instability_ug")[axis]}
+    out["rate random walk K|ug/sqrt(h)"] = c.per_sensor("bias_rw_ug_rt_h")[axis]
+    if c.quant_mode == "accumulating":
+        out["velocity quantization Q"] = c.lsb_mm_s * 1e-3 / math.sqrt(12.0)
+    return out
+
+
+def _allan_rows(al: dict[str, Any], kind: str) -> list[tuple[str, str, str, str, str]]:
+    """(parameter, identified, 68 % interval, unit, preset) rows of one sensor."""
+    preset = allan_preset_terms(al["spec"], kind, 0, al["dt"])
+    rows = []
+    for name, value, lo, hi, unit in al[kind]["params"].quoted_intervals():
+        pv = preset.get(name, preset.get(f"{name}|{unit}"))
+        iv = f"[{lo:.3g}, {hi:.3g}]" if math.isfinite(lo) and math.isfinite(hi) else ""
+        rows.append((name, f"{value:.4g}", iv, unit, "" if pv is None else f"{pv:.4g}"))
+    return rows
+
+
 def _allan_table(al: dict[str, Any]) -> Table:
     table = Table(title=f"Allan-variance identification of a simulated {al['spec'].preset} IMU (x axes, {al['n'] * al['dt'] / 3600:.3g} h at {1 / al['dt']:g} Hz)")
-    for col in ("sensor", "parameter", "identified", "unit", "preset value"):
+    for col in ("sensor", "parameter", "identified", "68 % interval", "unit", "preset value"):
         table.add_column(col)
-    g, a = al["spec"].gyro, al["spec"].accel
-    preset_val = {
-        # the x sensor's value: intensities may be given per sensor
-        "gyro": {
-            "angle random walk N": g.per_sensor("arw_deg_rt_h")[0],
-            "bias instability B": g.per_sensor("bias_instability_dph")[0],
-            "rate random walk K": g.per_sensor("bias_rw_dph_rt_h")[0],
-        },
-        "accel": {"velocity random walk N": a.per_sensor("vrw_m_s_rt_h")[0], "bias instability B": a.per_sensor("bias_instability_ug")[0]},
-    }
     for kind in ("gyro", "accel"):
-        for name, value, unit in al[kind]["params"].quoted():
-            pv = preset_val[kind].get(name)
-            table.add_row(kind, name, f"{value:.4g}", unit, "" if pv is None else f"{pv:.4g}")
+        for row in _allan_rows(al, kind):
+            table.add_row(kind, *row)
+    table.caption = "\n".join(f"{kind}: {al[kind]['params'].fit_summary()}" for kind in ("gyro", "accel"))
     return table
+
+
+def _table32_biases() -> str:
+    """The turn-on bias levels of the Table 3.2 presets, read from the presets."""
+    from schuler import imu
+    from schuler.performance import TABLE_3_2_PRESETS
+
+    specs = [imu.presets[name] for name in TABLE_3_2_PRESETS.values()]
+    grades = "/".join(TABLE_3_2_PRESETS)
+    gyro = "/".join(f"{s.gyro.bias_turn_on_dph:.3g}" for s in specs)
+    accel = "/".join(f"{s.accel.bias_turn_on_ug * 1e-6:.3g}" for s in specs)
+    return f"{grades}: gyro {gyro} deg/h, accelerometer {accel} g"
 
 
 def _write_report(path: Path, *, nav: dict[str, Any], results: list[Any], al: dict[str, Any], cfg: DemoConfig, times: dict[str, float]) -> Path:
@@ -258,17 +303,25 @@ def _write_report(path: Path, *, nav: dict[str, Any], results: list[Any], al: di
         rep.figure(plots.error_growth(sub, title=f"Horizontal error growth, {tname}"),
                    f"{tname}: each run (thin), CEP(t) across runs (thick), CEP-rate fit (dashed).")  # fmt: skip
     rep.paragraph(
-        "The Table 3.2 presets hold turn-on biases only (gyro 1e-3/1e-2/1e-1 deg/h, accelerometer 1e-7/1e-6/1e-5 g per axis). "
+        f"The Table 3.2 presets hold turn-on biases only ({_table32_biases()} per axis, 1σ). "
         "At rest they land in their decades; on the figure-8 the body-fixed horizontal biases are turned through ±270° of heading "
         "and largely cancel in the navigation frame (the carouseling effect), so the same sensors do about ten times better.",
         css="note")  # fmt: skip
     rep.heading(f"Allan deviation of a simulated IMU ({al['spec'].preset})")
+    rep.paragraph(
+        "Identification (docs/allan.md): least squares of the IEEE 952 five-term model on ln AVAR with each point's EDF-based "
+        "error and the correlation of neighbouring τ; 68 % intervals from the fit covariance; the reduced chi-square says whether "
+        "the model explains the curve within its scatter, and where it does not, the misfit is added to the errors. Preset values "
+        "follow from the simulator's models (Q = LSB/√12 of an accumulating quantizer, which is white only when the quantizer "
+        "input moves by about an LSB between samples; B holds inside the 1/f band, 1e-3 to 1 Hz by default).", css="note")  # fmt: skip
     for kind, units in (("gyro", "rad/s"), ("accel", "m/s^2")):
         a = al[kind]
         rep.figure(plots.allan(a["taus"], a["adev"], lo=a["lo"], hi=a["hi"], params=a["params"], units=units,
-                               title=f"{al['spec'].preset} {kind} x, stationary, {al['n'] * al['dt'] / 3600:.3g} h at {1 / al['dt']:g} Hz"),
-                   f"{kind}: overlapping ADEV with 1σ bars, fitted asymptotes and identified parameters.")  # fmt: skip
-        rep.table(["parameter", "value", "unit"], [(n, f"{v:.4g}", u) for n, v, u in a["params"].quoted()])
+                               title=f"{al['spec'].preset} {kind} x, stationary, {al['n'] * al['dt'] / 3600:.3g} h at {1 / al['dt']:g} Hz",
+                               metadata=rep.meta),
+                   f"{kind}: overlapping ADEV with 1σ bars, fitted asymptotes (the model is their root-sum-square) and identified parameters.")  # fmt: skip
+        rep.table(["parameter", "identified", "68 % interval", "unit", "preset"], _allan_rows(al, kind),
+                  caption=a["params"].fit_summary())  # fmt: skip
     rep.heading("Run time")
     rep.table(["step", "wall time [s]"], [(k, f"{v:.1f}") for k, v in times.items()])
     return rep.write(path)

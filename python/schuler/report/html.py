@@ -1,13 +1,35 @@
 """One self-contained HTML report: headings, paragraphs, tables and PNG figures embedded as
-base64 data URIs (no external files, opens offline)."""
+base64 data URIs (no external files, opens offline). Every report states what made it: the
+software version, the date (UTC, ISO 8601) and the command line (:func:`provenance`)."""
 
 from __future__ import annotations
 
 import base64
+import datetime as _dt
 import html
+import os
+import shlex
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+
+
+def provenance() -> dict[str, str]:
+    """``{"schuler.version", "schuler.created", "schuler.command"}`` of this process now:
+    ``schuler.__version__``, the UTC time in ISO 8601 (seconds) and ``sys.argv`` joined with
+    :func:`shlex.join` (argv[0] by its file name, so a virtual environment's path does not
+    show)."""
+    from schuler import __version__
+
+    argv = list(sys.argv)
+    if argv:
+        argv[0] = os.path.basename(argv[0]) or argv[0]
+    return {
+        "schuler.version": __version__,
+        "schuler.created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "schuler.command": shlex.join(argv),
+    }
 
 _CSS = """
 body { font-family: system-ui, sans-serif; max-width: 1000px; margin: 2em auto; color: #222; line-height: 1.4; }
@@ -27,6 +49,8 @@ class Report:
 
     title: str
     parts: list[str] = field(default_factory=list)
+    #: What made the report (see :func:`provenance`), shown under the title and as <meta> tags.
+    meta: dict[str, str] = field(default_factory=provenance)
 
     def heading(self, text: str) -> None:
         self.parts.append(f"<h2>{html.escape(text)}</h2>")
@@ -49,10 +73,15 @@ class Report:
         )
 
     def render(self) -> str:
+        metas = "".join(f'<meta name="{html.escape(k)}" content="{html.escape(v)}">' for k, v in self.meta.items())
+        m = self.meta
+        stamp = (f'<p class="note">schuler {html.escape(m.get("schuler.version", "?"))} · '
+                 f'{html.escape(m.get("schuler.created", "?"))} · <code>{html.escape(m.get("schuler.command", ""))}</code></p>')  # fmt: skip
         return (
             "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+            f'<meta name="generator" content="schuler {html.escape(m.get("schuler.version", ""))}">{metas}'
             f"<title>{html.escape(self.title)}</title><style>{_CSS}</style></head><body>"
-            f"<h1>{html.escape(self.title)}</h1>" + "\n".join(self.parts) + "</body></html>\n"
+            f"<h1>{html.escape(self.title)}</h1>{stamp}" + "\n".join(self.parts) + "</body></html>\n"
         )
 
     def write(self, path: str | Path) -> Path:

@@ -141,12 +141,19 @@ def errors(result: Any, *, title: str) -> bytes:
     return png_bytes(fig)
 
 
-def allan(taus: Any, dev: Any, *, lo: Any, hi: Any, params: Any, units: str, title: str) -> bytes:
-    """Allan deviation with confidence bars, fitted asymptotes and the parameter table
-    (:func:`schuler.allan.plot`)."""
+def allan(taus: Any, dev: Any, *, lo: Any, hi: Any, params: Any, units: str, title: str, metadata: dict[str, str] | None = None) -> bytes:
+    """Allan deviation with confidence bars, fitted asymptotes, the parameter table with
+    intervals and goodness of fit (:func:`schuler.allan.plot`); PNG with ``metadata`` (default
+    :func:`schuler.report.html.provenance`: version, UTC date, command line) in its text chunks
+    and small in the corner."""
     from schuler import allan as al
+    from schuler.report.html import provenance
 
-    fig = al.plot(taus, dev, lo=lo, hi=hi, params=params, units=units, title=title)
-    return png_bytes(fig)
+    meta = provenance() if metadata is None else metadata
+    meta = {"Software": f"schuler {meta.get('schuler.version', '')}".strip(), **meta}
+    fig = al.plot(taus, dev, lo=lo, hi=hi, params=params, units=units, title=title, metadata=meta)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100, metadata=meta)
+    return buf.getvalue()
 
 

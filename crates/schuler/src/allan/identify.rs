@@ -336,8 +336,8 @@ impl LogData {
 /// the curve 3–15× above the data: see docs/allan.md). Every support set of the enabled terms
 /// is fitted by Levenberg–Marquardt in `ln c_j` (positivity exact); a set whose optimum
 /// drives a term to zero is dropped (the smaller set gives the same fit), and the model kept
-/// is the one with the least `χ² + 2k` (Akaike: a term must lower χ² by more than 2 to be
-/// kept). `taus` in s, `adev` in the rate units `U`; coefficients in SI of `U`.
+/// is the one with the least `χ² + k·ln n` (Schwarz: a term must lower χ² by more than ln n
+/// to be kept). `taus` in s, `adev` in the rate units `U`; coefficients in SI of `U`.
 pub fn fit_noise_model(taus: &[f64], adev: &[f64], edf: Option<&[f64]>, enabled: [bool; 5]) -> Result<NoiseFit> {
     check_curve(taus, adev)?;
     if let Some(e) = edf {
@@ -437,17 +437,21 @@ fn model_at(c: &[f64; 5], g: &[f64; 5]) -> f64 {
     (0..5).map(|j| c[j] * g[j]).sum()
 }
 
-/// Fits every support set of the enabled terms and keeps the best by Akaike's criterion.
+/// Fits every support set of the enabled terms and keeps the best by Schwarz's criterion.
 fn select_model(data: &LogData, enabled: [bool; 5], n: usize, weighted: bool) -> Result<([f64; 5], Vec<usize>)> {
     let mut best: Option<([f64; 5], f64, Vec<usize>)> = None;
+    let penalty = (n as f64).ln();
     for mask in 1u32..32 {
         let cols: Vec<usize> = (0..5).filter(|&j| mask & (1 << j) != 0).collect();
         if cols.iter().any(|&j| !enabled[j]) || cols.len() >= n {
             continue;
         }
         let Some((c, chi2)) = data.fit_support(&cols) else { continue };
-        // Akaike: χ² + 2k with known (EDF) errors; n·ln(χ²/n) + 2k when the scatter is unknown
-        let score = if weighted { chi2 } else { n as f64 * (chi2.max(1e-300) / n as f64).ln() } + 2.0 * cols.len() as f64;
+        // Schwarz (BIC): χ² + k·ln n with known (EDF) errors, n·ln(χ²/n) + k·ln n when the
+        // scatter is unknown. Akaike's 2k kept a rate random walk on a 10-minute record whose
+        // ADEV rose 10 % over 10–60 s by chance (neighbouring τ are correlated, so χ² drops
+        // more than for independent points when a term follows such a wiggle).
+        let score = if weighted { chi2 } else { n as f64 * (chi2.max(1e-300) / n as f64).ln() } + penalty * cols.len() as f64;
         if best.as_ref().is_none_or(|b| score < b.1) {
             best = Some((c, score, cols));
         }
