@@ -365,3 +365,64 @@ def test_htotdev_nbs14_published_with_the_white_fm_bias_correction() -> None:
     # tau = tau0 is the plain Hadamard deviation; beyond it SP1065 prints the value divided by
     # sqrt(1 - 0.005), its white-FM bias correction, which the core does not apply
     np.testing.assert_allclose(got / np.array([1.0, np.sqrt(1.0 - 0.005)]), want, rtol=2e-7)
+
+
+# --- regressions of issue 8 ---------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "fn",
+    [al.adev, al.mdev, al.hdev, al.tdev, al.totdev, al.adev_from_phase, al.mdev_from_phase, al.hdev_from_phase,
+     partial(al.deviation, kind="pdev"), partial(al.deviation, kind="adev_nonoverlapping"), al.adev_ci,
+     lambda y, dt: al.welch_psd(y, dt, nperseg=8)],
+)  # fmt: skip
+def test_adev_refuses_channels_first_array(fn) -> None:  # noqa: ANN001
+    """The bug: a (3, n) array was read as 3 samples of n channels and gave garbage. Time must
+    run along the first axis; a 2-D shape whose first dimension is smaller is refused, naming
+    the argument, the expected shapes and the fix."""
+    y = np.random.default_rng(0).normal(size=(3, 1000))
+    with pytest.raises(ValueError) as e:
+        fn(y, 0.01)
+    msg = str(e.value)
+    assert "(n,)" in msg and "(n, channels)" in msg and ".T`" in msg and "(3, 1000)" in msg, msg
+    assert "`rate_samples`" in msg or "`phase`" in msg, msg
+    # the transpose is accepted and equals the columns one by one
+    if fn is al.adev:
+        t, d = al.adev(y.T, 0.01)
+        for k in range(3):
+            assert np.array_equal(d[:, k], al.adev(y[k], 0.01)[1])
+
+
+def test_adev_ci_on_zeros_gives_zero_width_intervals() -> None:
+    """The bug: `adev_ci` on zeros raised "alpha out of range" (log of a zero slope)."""
+    t, d, lo, hi, edf = al.adev_ci(np.zeros(1000), 0.01)
+    assert np.all(d == 0.0) and np.all(lo == 0.0) and np.all(hi == 0.0)
+    assert np.all(np.isfinite(edf)) and np.all(edf > 0)
+    assert np.all(al.noise_exponent(t, d) == 0)
+    # a partly zero curve (a constant record quantized away at long tau) keeps its other points
+    dev = np.where(t < 0.1, 1e-3 / np.sqrt(t), 0.0)
+    lo, hi, _ = al.confidence_interval(t, dev, dt=0.01, n_phase=1001)
+    assert np.all((lo == 0) == (dev == 0)) and np.all(lo[dev > 0] < dev[dev > 0])
+
+
+def test_identify_on_noise_free_data_says_no_noise(tmp_path: Path) -> None:
+    t, d, lo, hi, edf = al.adev_ci(np.full(1000, 7.3e-5), 0.01)  # a constant rate: ADEV exactly 0
+    assert np.all(d == 0.0)
+    p = al.identify(t, d, edf=edf)
+    assert p.method.startswith("none") and "no noise" in p.table()
+    assert all(v == 0.0 for _, v, _ in p.quoted()) and np.all(p.intervals == 0.0)
+    fig = al.plot(t, d, lo=lo, hi=hi, params=p, path=str(tmp_path / "z.png"))
+    assert (tmp_path / "z.png").read_bytes()[:4] == b"\x89PNG" and fig.axes[0].get_yscale() == "log"
+
+
+def test_identify_intervals_hold_white_noise_truth_and_chi2_is_near_one() -> None:
+    """White rate noise of known N: the fitted model is right, so the reduced chi-square against
+    the EDF errors is of order 1 (0.2..3 over 6 seeds, the tau points are correlated) and the
+    3-sigma interval of N holds the truth on every seed."""
+    dt, n, N = 0.01, 100_000, 1e-4
+    for seed in range(6):
+        y = np.random.default_rng(100 + seed).normal(size=n) * N / math.sqrt(dt)
+        t, d, lo, hi, edf = al.adev_ci(y, dt)
+        p = al.identify(t, d, edf=edf, confidence=0.9973)
+        assert 0.2 < p.reduced_chi2 < 3.0, (seed, p.reduced_chi2)
+        assert p.intervals[1, 0] <= N <= p.intervals[1, 1], (seed, p.random_walk, p.intervals[1])

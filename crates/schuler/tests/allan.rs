@@ -581,3 +581,14 @@ fn fit_intervals_scale_with_the_edf() {
     }
 }
 
+
+/// The bug: a constant record (noise-free data) gave deviations of ~1e-35 from the rounding of
+/// its mean, which the identification read as noise; they are exactly 0 now.
+#[test]
+fn constant_record_has_zero_deviation() {
+    let y = vec![7.292115e-5; 1000];
+    for kind in [Deviation::Allan, Deviation::Modified, Deviation::Hadamard, Deviation::Total] {
+        let d = deviation_from_rate(kind, &y, 1, 0.01, &[1, 2, 7, 100]).unwrap();
+        assert!(d.iter().all(|&v| v == 0.0), "{kind:?}: {d:?}");
+    }
+}

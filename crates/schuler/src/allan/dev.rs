@@ -530,7 +530,10 @@ fn mean_strided(n: usize, get: impl Fn(usize) -> f64) -> f64 {
 /// only then, saving a pass over long records.
 #[must_use]
 fn phase_into(n: usize, get: impl Fn(usize) -> f64, dt: f64, out: &mut [f64]) -> bool {
-    let mean = mean_strided(n, &get);
+    // the mean as y_0 + mean(y − y_0): a constant record then has y_k − ȳ = 0 exactly and a
+    // zero deviation (noise-free data), not one of 1e-30 from the rounding of Σy/n
+    let y0 = if n > 0 { get(0) } else { 0.0 };
+    let mean = y0 + mean_strided(n, |i| get(i) - y0);
     if !mean.is_finite() {
         return false;
     }
