@@ -52,6 +52,34 @@ def test_quick_demo_writes_a_self_contained_html_report(tmp_path: Path) -> None:
     assert "src=\"http" not in text and "<script" not in text  # nothing external
     for word in ("table3.2-high", "table3.2-medium", "table3.2-low", "stationary", "figure-8", "nmi/h"):
         assert word in text
+    # issue 8: the Table 3.2 levels actually used, read from the presets (they sit half a
+    # decade inside the open bands), not the band edges 1e-3/1e-2/1e-1 deg/h, 1e-7/1e-6/1e-5 g
+    from schuler import imu
+
+    levels = [imu.presets[f"table3.2-{g}"] for g in ("high", "medium", "low")]
+    gyro = "/".join(f"{s.gyro.bias_turn_on_dph:.3g}" for s in levels)
+    accel = "/".join(f"{s.accel.bias_turn_on_ug * 1e-6:.3g}" for s in levels)
+    assert gyro == "0.000316/0.01/0.316" and f"gyro {gyro} deg/h" in text, gyro
+    assert f"accelerometer {accel} g" in text, accel
+    assert "1e-3/1e-2/1e-1" not in text and "1e-7/1e-6/1e-5" not in text
+    # provenance: version, UTC ISO 8601 date, command line
+    import schuler
+
+    assert f'name="schuler.version" content="{schuler.__version__}"' in text
+    m = re.search(r'name="schuler.created" content="(\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\+00:00)"', text)
+    assert m, "no ISO 8601 UTC date"
+    assert 'name="schuler.command"' in text
+    # the Allan table shows intervals and the goodness of fit
+    assert "68 % interval" in text and "reduced chi-square" in text
+    # the Allan PNGs carry the same provenance in their text chunks
+    import io
+
+    from PIL import Image
+
+    allan_pngs = [base64.b64decode(src.split(",", 1)[1]) for src in parser.images[-2:]]
+    for png in allan_pngs:
+        info = Image.open(io.BytesIO(png)).info
+        assert info.get("schuler.version") == schuler.__version__ and info.get("schuler.created") == m.group(1), info
 
 
 def test_demo_without_report_prints_only_the_tables(tmp_path: Path) -> None:
@@ -60,3 +88,20 @@ def test_demo_without_report_prints_only_the_tables(tmp_path: Path) -> None:
     assert result.exit_code == 0, result.output
     assert "Figure-8 with ideal sensors" in " ".join(result.output.split())
     assert not out.exists()
+
+
+def test_report_states_version_utc_date_and_the_shell_quoted_command(monkeypatch) -> None:  # noqa: ANN001
+    import datetime as dt
+
+    import schuler
+    from schuler.report.html import Report
+
+    monkeypatch.setattr("sys.argv", ["/venv/bin/schuler", "demo", "--out", "my report.html"])
+    before = dt.datetime.now(dt.timezone.utc).replace(microsecond=0)
+    rep = Report("t")
+    text = rep.render()
+    assert rep.meta["schuler.command"] == "schuler demo --out 'my report.html'"
+    created = dt.datetime.fromisoformat(rep.meta["schuler.created"])
+    assert created.utcoffset() == dt.timedelta(0) and before <= created <= dt.datetime.now(dt.timezone.utc)
+    assert rep.meta["schuler.version"] == schuler.__version__
+    assert "schuler demo --out &#x27;my report.html&#x27;" in text and schuler.__version__ in text
