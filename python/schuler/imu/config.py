@@ -262,7 +262,7 @@ class ImuConfig(_Strict):
             return data
         name = data["preset"]
         if name not in presets:
-            raise ValueError(f"unknown preset {name!r}; known: {', '.join(presets)}")
+            raise ValueError(f"`preset` must be one of {', '.join(presets)}; got {name!r} (unknown preset)")
         base: dict[str, Any] = dict(_core._imu_preset(name))
         for key, value in data.items():
             if key in ("gyro", "accel") and isinstance(value, Mapping):
