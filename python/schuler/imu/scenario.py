@@ -175,6 +175,9 @@ class Simulation:
                     row["temperature"] = np.full(d["t"].shape[0], sc.temperature_c)
                 yield row
             return
+        th: FloatArray | None
+        dv: FloatArray | None
+        temp: FloatArray | None
         if sc.input_npz is not None:
             th, dv, temp = sc._npz(self.base)
             if dv.shape != th.shape or th.ndim != 2:
