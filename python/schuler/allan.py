@@ -13,12 +13,14 @@ time ``tau = m·dt`` (IEEE Std 952-1997 Annex C, IEEE Std 1293, NIST SP1065):
 - :func:`confidence_interval`, :func:`adev_ci`: chi-squared intervals from the Greenhall-Riley
   equivalent degrees of freedom (as Stable32), or the NIST SP1065 Table 5 closed forms.
 - :func:`identify`: the five-term model
-  ``sigma²(tau) = 3Q²/tau² + N²/tau + (2 ln2/pi)·B² + K²·tau/3 + R²·tau²/2`` by weighted
-  nonnegative least squares (or the slope-line method), in SI and in the units users quote.
+  ``sigma²(tau) = 3Q²/tau² + N²/tau + (2 ln2/pi)·B² + K²·tau/3 + R²·tau²/2`` fitted to
+  ``ln sigma²`` with EDF-based errors (or the slope-line method), in SI and in the units users
+  quote, each term with its interval and the fit with its reduced chi-square.
 - :func:`plot`: log-log figure with intervals, fitted asymptotes and the parameter table.
 - :func:`welch_psd`: one-sided power spectral density with units.
 
-Arrays: ``(n,)`` for one axis or ``(n, k)`` for k axes (one column per axis); deviations come
+Arrays: ``(n,)`` for one axis or ``(n, k)`` for k axes (one column per axis, time along the
+first axis; a 2-D array with fewer rows than columns is refused: pass ``.T``); deviations come
 back as ``(n_tau,)`` or ``(n_tau, k)``.
 """
 

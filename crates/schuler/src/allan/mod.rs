@@ -6,8 +6,9 @@
 //!   non-overlapping Allan and Hadamard, time and total deviations.
 //! - [`row_sums`]: the cache-friendly evaluation of long factors that are multiples of 1024.
 //! - [`edf`]: equivalent degrees of freedom for chi-squared confidence intervals.
-//! - [`identify`]: the five-term noise model (Q, N, B, K, R) by weighted nonnegative least
-//!   squares, and the slope-line method.
+//! - [`identify`]: the five-term noise model (Q, N, B, K, R) fitted to ln AVAR with the
+//!   EDF-based errors (generalised least squares, coefficient intervals, goodness of fit), and
+//!   the slope-line method.
 //!
 //! Units: τ in s; deviations in the units of the input rate; noise coefficients in SI of that
 //! rate (for a gyro in rad/s: Q rad, N rad/√s, B rad/s, K rad/s/√s, R rad/s²).
