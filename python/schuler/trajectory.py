@@ -66,10 +66,10 @@ __all__ = [
 #: Example scenario files shipped with the package.
 SCENARIO_DIR = Path(__file__).parent / "scenarios"
 
-#: Height range accepted in scenario files, m above the WGS84 ellipsoid (``schuler.earth``'s
-#: ``ALT_MIN``/``ALT_MAX`` where defined).
-ALT_MIN: float = float(getattr(schuler.earth, "ALT_MIN", -20_000.0))
-ALT_MAX: float = float(getattr(schuler.earth, "ALT_MAX", 1_000_000.0))
+#: Height range accepted in scenario files, m above the WGS84 ellipsoid: the earth model's
+#: stated range (``schuler.earth.validity``), the same as ``schuler earth`` and ``navigate``.
+ALT_MIN: float = schuler.earth.ALT_MIN
+ALT_MAX: float = schuler.earth.ALT_MAX
 
 #: Rows per chunk when streaming a record to a file.
 CHUNK_ROWS = 131_072
@@ -597,7 +597,7 @@ class StartModel(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     lat_deg: Annotated[float, Field(ge=-89.99, le=89.99, allow_inf_nan=False)]
-    lon_deg: Annotated[float, Field(ge=-360.0, le=360.0, allow_inf_nan=False)] = 0.0
+    lon_deg: Annotated[float, Field(ge=schuler.earth.LON_MIN_DEG, le=schuler.earth.LON_MAX_DEG, allow_inf_nan=False)] = 0.0
     alt: Annotated[float, Field(ge=ALT_MIN, le=ALT_MAX, allow_inf_nan=False)] = 0.0
     speed: Annotated[float, Field(ge=0.0, le=10_000.0, allow_inf_nan=False)] = 0.0
     heading_deg: Annotated[float, Field(ge=-360.0, le=360.0, allow_inf_nan=False)] = 0.0
