@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 import os
+from typing import Any
 
 import numpy as np
 import pytest
@@ -51,6 +52,7 @@ def stationary() -> tr.ImuData:  # type: ignore[name-defined]
 def expected_terms(cfg: imu.ImuConfig, kind: str, axis: int, dt: float) -> tuple[np.ndarray, float | None]:
     """IEEE 952 coefficients [Q, N, B, K, R] (SI) of sensor ``axis`` of the preset, and the
     noise moved between samples in LSBs (None without quantizer)."""
+    c: Any
     if kind == "gyro":
         c = cfg.gyro
         n = c.per_sensor("arw_deg_rt_h")[axis] * DEG / 60.0
@@ -179,7 +181,7 @@ def test_undithered_quantizer_is_reported_and_arw_found_beyond_its_diffusion_tim
     taus, dev, edf, p = _fit(np.ascontiguousarray(gyro[:, 1]), dt, "gyro", tau_min=4.0 * t_diff)
     c_true = _weights(truth)
     sd = float(np.min(_avar(c_true, taus) * np.sqrt(2.0 / edf) * taus))  # N's weight: tau^-1
-    assert abs(_weights(np.array([0.0, p.random_walk, 0, 0, 0]))[1] - c_true[1]) <= Z * sd, (p.arw_deg_rt_h, sd)
+    assert abs(_weights(np.array([0.0, p.random_walk, 0, 0, 0]))[1] - c_true[1]) <= Z * sd, (p.random_walk, sd)
 
 
 def test_demo_accel_fit_does_not_invent_a_rate_random_walk(rlg_2h) -> None:  # noqa: ANN001
@@ -191,13 +193,13 @@ def test_demo_accel_fit_does_not_invent_a_rate_random_walk(rlg_2h) -> None:  # n
     cfg = imu.presets["navigation-rlg"]
     for ax in range(3):
         _, _, _, p = _fit(np.ascontiguousarray(accel[:, ax]), dt, "accel")
-        assert p.intervals[3, 0] == 0.0, (ax, p.rrw_ug_rt_h, p.intervals[3])
+        assert p.intervals[3, 0] == 0.0, (ax, p.rate_random_walk, p.intervals[3])
         p3 = _fit_at(accel[:, ax], dt, "accel", confidence=0.9973)
         rows = {name: (lo, hi) for name, _, lo, hi, _ in p3.quoted_intervals()}
         lo, hi = rows["bias instability B"]
-        assert lo <= cfg.accel.bias_instability_ug <= hi, (ax, lo, hi)
+        assert lo <= cfg.accel.per_sensor("bias_instability_ug")[ax] <= hi, (ax, lo, hi)
         lo, hi = rows["velocity random walk N"]
-        assert lo <= cfg.accel.vrw_m_s_rt_h <= hi, (ax, lo, hi)
+        assert lo <= cfg.accel.per_sensor("vrw_m_s_rt_h")[ax] <= hi, (ax, lo, hi)
 
 
 def _fit_at(rate: np.ndarray, dt: float, kind: str, *, confidence: float) -> al.NoiseParameters:

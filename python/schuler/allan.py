@@ -283,8 +283,8 @@ def noise_exponent(taus: ArrayLike, dev: ArrayLike, *, deviation: DevKind = "ade
         full[pos] = noise_exponent(t[pos], d[pos], deviation=deviation)
         # a zero point takes the exponent of its nearest positive neighbour (in log tau)
         idx = np.flatnonzero(pos)
-        for i in np.flatnonzero(~pos):
-            full[i] = full[idx[np.argmin(np.abs(np.log(t[idx] / t[i])))]]
+        for iz in np.flatnonzero(~pos):
+            full[iz] = full[idx[np.argmin(np.abs(np.log(t[idx] / t[iz])))]]
         return full
     family = {
         "tdev": "mdev", "pdev": "mdev", "totdev": "adev", "stddev": "adev",
@@ -569,7 +569,7 @@ def identify(
         rate_random_walk, rate_ramp``); the others are held at 0.
     confidence : two-sided probability of the coefficient intervals (default 1 sigma).
     """
-    from scipy.stats import norm
+    from statistics import NormalDist
 
     if kind not in RATE_UNITS:
         raise ValueError(f'`kind` must be "gyro" or "accel", got {kind!r}')
@@ -590,7 +590,7 @@ def identify(
     e = None if edf is None else np.ascontiguousarray(as_array("edf", edf))
     if e is not None and e.shape != t.shape:
         raise ValueError(f"`edf` must have the shape of `taus` (n_tau,), got {e.shape} and {t.shape}")
-    z = float(norm.ppf(0.5 + 0.5 * confidence))
+    z = NormalDist().inv_cdf(0.5 + 0.5 * confidence)
     scale = RATE_UNITS[kind][units]
     used: str = method
     intervals = np.full((5, 2), np.nan)

@@ -317,7 +317,7 @@ impl LogData {
     fn check_shares(&self, c: [f64; 5], cols: &[usize]) -> Option<[f64; 5]> {
         for &j in cols {
             let share = (0..self.y.len()).map(|i| c[j] * self.g[i][j] / model_at(&c, &self.g[i])).fold(0.0, f64::max);
-            if !(share >= 1e-9) {
+            if share.is_nan() || share < 1e-9 {
                 return None;
             }
         }
