@@ -225,3 +225,29 @@ def test_axes_spellings_and_matrices(tmp_path: Path) -> None:
     b = read_imu_log(p, axes="0,1,0; 1,0,0; 0,0,-1").f_ib_b
     np.testing.assert_array_equal(a, b)
     np.testing.assert_array_equal(a[0], c_bs @ f)
+
+
+def test_allan_refused_unix_time_and_own_layouts(tmp_path: Path) -> None:
+    # White gyro noise in deg/s on Unix time under the file's own names: the 1e-6 interval
+    # tolerance was finer than the doubles' 2.4e-7 s at t = 1.7e9 s, so it was refused.
+    rng = np.random.default_rng(5)
+    n, dt, sigma = 20_000, 0.01, 1e-3  # rad/s per sample
+    t = 1.7e9 + np.arange(n + 1) * dt
+    w = rng.normal(0.0, sigma, (n + 1, 3))
+    f = np.tile([0.0, 0.0, -9.8], (n + 1, 1))
+    p = tmp_path / "own.csv"
+    with p.open("w") as fh:
+        fh.write("unix_s,GX,GY,GZ,AX,AY,AZ\n")
+        for k in range(n + 1):
+            fh.write(",".join([repr(float(t[k]))] + [repr(float(x)) for x in np.degrees(w[k])] + [repr(float(x)) for x in f[k]]) + "\n")
+    cols = "t=unix_s,gx=GX,gy=GY,gz=GZ,ax=AX,ay=AY,az=AZ"
+    out = tmp_path / "a.png"
+    r = CliRunner(env={"COLUMNS": "300"}).invoke(main, ["allan", str(p), "--columns", cols, "--units", "gyro=deg/s", "--axis", "x",
+                                                        "--plot", str(out)])  # fmt: skip
+    assert r.exit_code == 0, r.output
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # ARW of white rate noise: N = sigma sqrt(dt) rad/sqrt(s) -> deg/sqrt(h) (x 180/pi x 60).
+    arw = sigma * math.sqrt(dt) * math.degrees(1.0) * 60.0
+    row = next(ln for ln in r.output.splitlines() if "random walk" in ln.lower() and "rate" not in ln.lower())
+    value = float(row.split("│")[2].strip().split()[0])
+    assert value == pytest.approx(arw, rel=0.05)

@@ -4,6 +4,7 @@ ISO 8601) and the command line, so a result can be traced to what made it."""
 from __future__ import annotations
 
 import datetime as _dt
+import os
 import shlex
 import sys
 
@@ -13,10 +14,15 @@ __all__ = ["provenance"]
 
 
 def provenance() -> dict[str, str]:
-    """``{"schuler.version", "schuler.created", "schuler.command"}`` of this process now."""
-    argv = [("schuler" if i == 0 and a.endswith(("schuler", "__main__.py")) else a) for i, a in enumerate(sys.argv)]
+    """``{"schuler.version", "schuler.created", "schuler.command"}`` of this process now:
+    ``schuler.__version__``, the UTC time in ISO 8601 (seconds) and ``sys.argv`` joined with
+    :func:`shlex.join` (argv[0] by its file name, so a virtual environment's path does not
+    show)."""
+    argv = list(sys.argv)
+    if argv:
+        argv[0] = os.path.basename(argv[0]) or argv[0]
     return {
         "schuler.version": __version__,
         "schuler.created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-        "schuler.command": shlex.join(argv) if argv else "",
+        "schuler.command": shlex.join(argv),
     }

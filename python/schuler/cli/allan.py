@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 import click
 
 from schuler.cli import main
-from schuler.cli._common import CliError, FiniteFloat, fail
+from schuler.cli._common import CliError, FiniteFloat, check_output_path, fail, parse_pairs
 
 if TYPE_CHECKING:
     from schuler.allan import NoiseParameters
@@ -30,11 +30,15 @@ UNIFORM_RTOL = 1e-6
               help="Accept gaps (intervals > 1.5 x the nominal one) and a varying interval: each increment becomes the average "
                    "rate over its own interval, and the ADEV treats the samples as uniformly spaced at the median interval "
                    "(an approximation, stated in the output).")  # fmt: skip
+@click.option("--columns", "columns_spec", metavar="MAP", help="Your own column names, as for `schuler navigate` (t=time_s,gx=GyroX,...).")
+@click.option("--units", "units_spec", metavar="UNITS", help="Units of the log's columns, as for `schuler navigate` (gyro=deg/s,accel=g,t=ms).")
+@click.option("--axes", "axes_spec", metavar="AXES", help="The file's sensor axes (FLU, RFU, ... or a 3x3 c_bs), as for `schuler navigate`.")
 @click.option("--tau-min", type=FiniteFloat(min=0.0, unit="s"), default=None,
               help="Fit the noise model on averaging times >= this (s) only; the ADEV is computed and plotted at all.")
 @click.option("--tau-max", type=FiniteFloat(min=0.0, unit="s"), default=None,
               help="Fit the noise model on averaging times <= this (s) only.")
 def allan(imu_file: Path, plot_path: Path | None, kind: str, axis: str, source: str | None, allow_gaps: bool,
+          columns_spec: str | None, units_spec: str | None, axes_spec: str | None,
           tau_min: float | None, tau_max: float | None) -> None:  # fmt: skip
     """Allan deviation and noise identification of an IMU log (CSV or Parquet, see
     docs/file_formats.md): increments become average rates (dtheta/dt rad/s, dv/dt m/s^2),
@@ -49,16 +53,19 @@ def allan(imu_file: Path, plot_path: Path | None, kind: str, axis: str, source: 
     from schuler.io import ImuLogError, read_imu_log
     from schuler.report import plots
 
+    if plot_path is not None:
+        check_output_path(plot_path, param="--plot")  # before the analysis, not after it
     if tau_min is not None and tau_max is not None and tau_max <= tau_min:
         raise CliError(f"must exceed --tau-min ({tau_min:g} s), got {tau_max:g} s", param="--tau-max")
     try:
-        log = read_imu_log(imu_file, source=source, allow_gaps=allow_gaps)  # type: ignore[arg-type]
+        log = read_imu_log(imu_file, source=source, allow_gaps=allow_gaps, columns=parse_pairs(columns_spec, param="--columns"),  # type: ignore[arg-type]
+                           units=parse_pairs(units_spec, param="--units"), axes=axes_spec)
     except (ImuLogError, ValueError) as exc:
         raise fail(exc) from None
     if len(log) < 10:
         raise fail(ValueError(f"{imu_file}: {len(log)} intervals; the Allan deviation needs at least 10"))
     dt = float(np.median(log.dt))
-    tol = max(UNIFORM_RTOL * dt, 2.0 * float(getattr(log, "time_resolution", 0.0)))
+    tol = max(UNIFORM_RTOL * dt, 2.0 * log.time_resolution)  # Unix-time doubles resolve only 2.4e-7 s
     uneven = np.abs(log.dt - dt) > tol
     note = None
     if np.any(uneven):

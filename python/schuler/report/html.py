@@ -5,31 +5,12 @@ software version, the date (UTC, ISO 8601) and the command line (:func:`provenan
 from __future__ import annotations
 
 import base64
-import datetime as _dt
 import html
-import os
-import shlex
-import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-
-def provenance() -> dict[str, str]:
-    """``{"schuler.version", "schuler.created", "schuler.command"}`` of this process now:
-    ``schuler.__version__``, the UTC time in ISO 8601 (seconds) and ``sys.argv`` joined with
-    :func:`shlex.join` (argv[0] by its file name, so a virtual environment's path does not
-    show)."""
-    from schuler import __version__
-
-    argv = list(sys.argv)
-    if argv:
-        argv[0] = os.path.basename(argv[0]) or argv[0]
-    return {
-        "schuler.version": __version__,
-        "schuler.created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-        "schuler.command": shlex.join(argv),
-    }
+from schuler._provenance import provenance
 
 _CSS = """
 body { font-family: system-ui, sans-serif; max-width: 1000px; margin: 2em auto; color: #222; line-height: 1.4; }

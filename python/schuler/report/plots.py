@@ -147,7 +147,7 @@ def allan(taus: Any, dev: Any, *, lo: Any, hi: Any, params: Any, units: str, tit
     :func:`schuler.report.html.provenance`: version, UTC date, command line) in its text chunks
     and small in the corner."""
     from schuler import allan as al
-    from schuler.report.html import provenance
+    from schuler._provenance import provenance
 
     meta = provenance() if metadata is None else metadata
     meta = {"Software": f"schuler {meta.get('schuler.version', '')}".strip(), **meta}
