@@ -212,3 +212,91 @@ def test_flagged_samples_were_navigated_without_a_word(tmp_path: Path) -> None:
     sol = read_solution(out)
     assert np.max(np.abs([sol["v_n"][-1], sol["v_e"][-1], sol["v_d"][-1]])) < 1e-9  # held intervals are exact at rest
     _one_line_error(*_run(["navigate", str(log), *INIT, "--out", str(out), "--range", "gyro=8g"]), "--range", "angular rate")
+
+
+def test_defect_in_the_first_minute_with_no_physics_check_kept_nothing(tmp_path: Path) -> None:
+    log = _rest_log(tmp_path / "rest.csv", n=2000)
+    lines = log.read_text().splitlines()
+    k = next(i for i, ln in enumerate(lines) if ln.startswith("t,")) + 900
+    lines[k] = lines[k].split(",", 1)[0] + ",nan," + lines[k].split(",", 2)[2]
+    bad = tmp_path / "bad.csv"
+    bad.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "o.csv"
+    code, text = _run(["navigate", str(bad), *INIT, "--out", str(out), "--keep-partial", "--no-physics-check", "--chunk-rows", "100"])
+    assert code == 2 and "data row 900" in text and "no solution written" in text, text
+    assert 100 <= len(read_solution(tmp_path / "o.partial.csv")["t"]) < 900
+    # enforced, the defect is met by the check: still one line saying nothing was written
+    code, text = _run(["navigate", str(bad), *INIT, "--out", str(out)])
+    _one_line_error(code, text, "data row 900", "no solution written")
+
+
+def test_sigterm_left_the_temporary_file_behind(tmp_path: Path) -> None:
+    import os
+    import signal
+
+    from schuler.cli import _terminate_like_interrupt
+
+    old = signal.getsignal(signal.SIGTERM)
+    try:
+        _terminate_like_interrupt()  # what every `schuler` command installs
+        out = tmp_path / "o.parquet"
+        out.write_bytes(b"previous")
+        with pytest.raises(KeyboardInterrupt, match="signal 15"):
+            with TableWriter(out, ["t"], units={"t": "s"}) as w:
+                w.write({"t": np.arange(5.0)})
+                os.kill(os.getpid(), signal.SIGTERM)
+        assert out.read_bytes() == b"previous" and sorted(p.name for p in tmp_path.iterdir()) == ["o.parquet"]
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
+def test_atomic_rename_replaced_the_symlink_and_its_permissions(tmp_path: Path) -> None:
+    import os
+    import stat
+
+    real = tmp_path / "real.csv"
+    real.write_text("old\n")
+    os.chmod(real, 0o640)
+    link = tmp_path / "link.csv"
+    link.symlink_to(real)
+    code, text = _run(["navigate", str(_rest_log(tmp_path / "r.csv")), *INIT, "--altitude", "hold", "--out", str(link)])
+    assert code == 0, text
+    assert link.is_symlink() and "lat_deg" in real.read_text()
+    assert stat.S_IMODE(real.stat().st_mode) == 0o640
+
+
+@pytest.mark.parametrize(
+    ("extra", "must", "must_not"),
+    [
+        (["--coning", "three_sample"], ["--subsamples 3"], ["`subsamples`"]),
+        (["--init-alt", "-7000000"], ["'--init-alt'", "must lie"], [": ="]),
+    ],
+)
+def test_messages_named_library_arguments(tmp_path: Path, extra: list[str], must: list[str], must_not: list[str]) -> None:
+    log = _rest_log(tmp_path / "r.csv")
+    args = ["navigate", str(log), "--init-lat-deg", "45", "--init-lon-deg", "7", *(["--init-alt", "100"] if "--init-alt" not in extra else []), *extra,
+            "--out", str(tmp_path / "o.csv")]  # fmt: skip
+    code, text = _run(args)
+    _one_line_error(code, text, *must)
+    for m in must_not:
+        assert m not in text, text
+
+
+def test_init_file_without_alt_blamed_the_flag(tmp_path: Path) -> None:
+    init = tmp_path / "init5.toml"
+    init.write_text("lat_deg = 45.0\nlon_deg = 7.0\n")
+    code, text = _run(["navigate", str(_rest_log(tmp_path / "r.csv")), "--init", str(init), "--out", str(tmp_path / "o.csv")])
+    _one_line_error(code, text, "init5.toml has no key 'alt'")
+    init.write_text("lat_deg = 45.0\nlon_deg = 7.0\nalt = -7000000.0\n")
+    code, text = _run(["navigate", str(_rest_log(tmp_path / "r.csv")), "--init", str(init), "--out", str(tmp_path / "o.csv")])
+    _one_line_error(code, text, "key 'alt'", "is outside")
+    assert ": =" not in text
+
+
+def test_explicit_free_channel_warning_blamed_a_missing_altimeter(tmp_path: Path) -> None:
+    t = np.arange(501) * 0.01
+    lat, alt = math.radians(45.0), 100.0
+    log = write_imu_log(tmp_path / "a.csv", t=t, theta_b=np.tile(earth_rate_n(lat) * 0.01, (500, 1)),
+                        dv_b=np.tile(-gravity_n(lat, alt) * 0.01, (500, 1)), alt_aiding=np.full(501, alt))  # fmt: skip
+    r = CliRunner().invoke(main, ["navigate", str(log), *INIT, "--altitude", "free", "--out", str(tmp_path / "o.csv")])
+    assert r.exit_code == 0 and "free (as asked)" in r.output and "give --altitude hold" not in r.output, r.output

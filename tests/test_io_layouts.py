@@ -51,7 +51,7 @@ def _rate_csv(path: Path, t: np.ndarray, w: np.ndarray, f: np.ndarray, names: tu
 
 
 def _run(args: list[str]) -> tuple[int, str]:
-    r = CliRunner().invoke(main, args, terminal_width=400)
+    r = CliRunner(env={"COLUMNS": "400"}).invoke(main, args, terminal_width=400)  # rich tables unwrapped
     return r.exit_code, " ".join(r.output.split())
 
 
@@ -251,3 +251,97 @@ def test_allan_refused_unix_time_and_own_layouts(tmp_path: Path) -> None:
     row = next(ln for ln in r.output.splitlines() if "random walk" in ln.lower() and "rate" not in ln.lower())
     value = float(row.split("│")[2].strip().split()[0])
     assert value == pytest.approx(arw, rel=0.05)
+
+
+# --- regressions found by review: false positives and declarations without effect ----------
+
+@pytest.mark.parametrize(("name", "duration"), [("scoresby", "60.0"), ("coning", None), ("sculling", None)])
+def test_bundled_scenarios_were_refused_by_the_physics_check(tmp_path: Path, name: str, duration: str | None) -> None:
+    # High-rate and high-g test motions (6.3 rad/s, 10.8 rad/s, 70 m/s^2) are not unit errors.
+    from schuler.trajectory import SCENARIO_DIR
+
+    text = (SCENARIO_DIR / f"{name}.toml").read_text()
+    if duration is not None:
+        text = text.replace("duration = 3600.0", f"duration = {duration}")
+    scen = tmp_path / f"{name}.toml"
+    scen.write_text(text)
+    truth = tmp_path / f"{name}.parquet"
+    code, out = _run(["trajectory", str(scen), "--out", str(truth)])
+    assert code == 0, out
+    sub = ["--subsamples", "4"] if "four_sample" in out else []
+    code, out = _run(["navigate", str(truth), "--init-from-truth", "--out", str(tmp_path / "s.parquet"), "--output-every", "100", *sub])
+    assert code == 0, out
+
+
+def test_short_unit_keys_were_ignored_without_a_column_map(tmp_path: Path) -> None:
+    t, w, f = _rest()
+    log = _rate_csv(tmp_path / "g.csv", t, w, f / G0)
+    out = tmp_path / "o.csv"
+    code, text = _run(["navigate", str(log), *INIT, "--units", "ax=g,ay=g,az=g", "--altitude", "hold", "--out", str(out)])
+    assert code == 0, text
+    assert abs(read_solution(out)["v_d"][-1]) < 1e-6
+    # a unit for a column the log does not read is refused, not dropped
+    code, text = _run(["navigate", str(log), *INIT, "--units", "dtheta_x=deg", "--out", str(out)])
+    assert code == 2 and "does not read" in text and "dtheta_x" in text, text
+
+
+def test_pull_away_after_one_second_was_called_tilted(tmp_path: Path) -> None:
+    t, w, f = _rest()
+    for rest_s, checked in ((1.0, False), (3.0, True)):
+        ff = np.tile(f, (len(t), 1))
+        ff[t > rest_s, 0] += 2.0  # 2 m/s^2 forward after the rest
+        p = tmp_path / f"pull{rest_s}.csv"
+        write_imu_log(p, t=t, w_ib_b=np.tile(w, (len(t), 1)), f_ib_b=ff)
+        rep = check_log_physics(open_imu_log(p), lat=LAT, alt=ALT, c_nb=np.eye(3))
+        assert rep.ok, rep.problems
+        assert rep.checked is checked
+        if checked:
+            assert rep.t_static is not None and rep.t_static[1] <= rest_s
+
+
+def test_time_in_ms_was_read_as_seconds(tmp_path: Path) -> None:
+    t, w, f = _rest()
+    rate = _rate_csv(tmp_path / "ms.csv", t * 1000.0, w, f)
+    inc = write_imu_log(tmp_path / "inc_ms.csv", t=t * 1000.0, theta_b=np.tile(w * DT, (N, 1)), dv_b=np.tile(f * DT, (N, 1)))
+    inc.write_text("".join(ln for ln in inc.read_text().splitlines(True) if not ln.startswith("# units:")))
+    for p in (rate, inc):
+        code, text = _run(["navigate", str(p), *INIT, "--out", str(tmp_path / "o.csv")])
+        assert code == 2 and "t looks like it is in ms" in text and "--units t=ms" in text, text
+        assert "accel" not in text  # the time unit is blamed, not the accelerometers
+    code, text = _run(["navigate", str(rate), *INIT, "--units", "t=ms", "--out", str(tmp_path / "o.csv")])
+    assert code == 0, text
+
+
+def test_uncalibrated_mems_gyro_offset_was_called_deg_per_s(tmp_path: Path) -> None:
+    t, w, f = _rest()
+    offset = np.radians([4.0, -2.0, 1.0])  # rad/s: a consumer MEMS zero-rate offset
+    code, text = _run(["navigate", str(_rate_csv(tmp_path / "b.csv", t, w + offset, f)), *INIT, "--altitude", "hold",
+                       "--out", str(tmp_path / "o.csv")])  # fmt: skip
+    assert code == 0, text
+
+
+def test_saturated_rate_sample_was_missed(tmp_path: Path) -> None:
+    t, w, f = _rest()
+    ww = np.tile(w, (len(t), 1))
+    ww[500, 2] = math.radians(450.0)  # one sample pinned at the range: both intervals it bounds are bad
+    p = tmp_path / "sat.csv"
+    write_imu_log(p, t=t, w_ib_b=ww, f_ib_b=np.tile(f, (len(t), 1)))
+    code, text = _run(["navigate", str(p), *INIT, "--range", "gyro=450deg/s", "--altitude", "hold", "--out", str(tmp_path / "o.csv")])
+    assert code == 0 and "2 intervals (gyro at its range 2), first at data row 501" in text, text
+    code, text = _run(["navigate", str(p), *INIT, "--range", "accel=16", "--out", str(tmp_path / "o.csv")])
+    assert code == 2 and "'16' is not a number with a unit" in text, text
+
+
+def test_integer_time_guessed_from_row_one_refused_decimals(tmp_path: Path) -> None:
+    t, w, f = _rest()
+    text = [str(int(round(x * 1000))) for x in t]
+    text[3] += ".0"  # "30.0": a number, and the same whole ms
+    lg = read_imu_log(_rate_csv(tmp_path / "m.csv", t, w, f, t_text=text), units={"t": "ms"})
+    assert np.all(lg.dt == DT)
+
+
+@pytest.mark.parametrize("chunk_rows", [2, 3, 4, 7])
+def test_trailing_blank_lines_across_a_chunk_boundary_were_refused(tmp_path: Path, chunk_rows: int) -> None:
+    t, w, f = _rest()
+    lg = read_imu_log(_rate_csv(tmp_path / "tb.csv", t, w, f, suffix="\n\n\n"), chunk_rows=chunk_rows)
+    assert len(lg.t) == N + 1 and lg.t[-1] == t[-1]

@@ -39,6 +39,20 @@ def main() -> None:
 
     Frames, signs and units are documented in docs/conventions.md.
     """
+    _terminate_like_interrupt()
+
+
+def _terminate_like_interrupt() -> None:
+    """SIGTERM (kill, a scheduler's timeout) unwinds like Ctrl-C, so writers remove their
+    temporary files and keep the previous output instead of leaving both behind."""
+    import signal
+    import threading
+
+    def _raise(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt(f"terminated by signal {signum}")
+
+    if threading.current_thread() is threading.main_thread() and hasattr(signal, "SIGTERM"):
+        signal.signal(signal.SIGTERM, _raise)
 
 
 # Register the commands (each module decorates onto `main`).

@@ -101,16 +101,19 @@ def navigate(imu_file: Path, out_path: Path, init_file: Path | None, init_from_t
         if values:
             raise fail(f"--init-from-truth excludes {', '.join(sorted(set(origin.values())))}")
     else:
-        missing = [f"--init-{k.replace('_', '-')}" for k in ("lat_deg", "lon_deg", "alt") if k not in values]
+        missing = [k for k in ("lat_deg", "lon_deg", "alt") if k not in values]
         if missing:
-            raise fail(f"the initial position is incomplete: give {', '.join(missing)} (or --init FILE, or --init-from-truth)")
+            flags = ", ".join(f"--init-{k.replace('_', '-')}" for k in missing)
+            where = f"{init_file} has no key {', '.join(repr(k) for k in missing)}: add it or give {flags}" if init_file is not None else \
+                f"give {flags} (or --init FILE, or --init-from-truth)"
+            raise fail(f"the initial position is incomplete: {where}")
         try:
             check_lat_deg(values["lat_deg"], name="lat_deg")
             check_lon_deg(values["lon_deg"], name="lon_deg")
             check_alt(values["alt"], name="alt")
         except ValueError as exc:
             key = next(k for k in ("lat_deg", "lon_deg", "alt") if f"`{k}`" in str(exc))
-            raise fail(str(exc).replace(f"`{key}` ", "", 1), param=origin[key]) from None
+            raise fail(str(exc).replace(f"`{key}` = ", "", 1).replace(f"`{key}` ", "", 1), param=origin[key]) from None
         try:
             init = InitialState(
                 lat=math.radians(values["lat_deg"]), lon=math.radians(wrap_lon_deg(values["lon_deg"])), alt=values["alt"],
@@ -120,6 +123,12 @@ def navigate(imu_file: Path, out_path: Path, init_file: Path | None, init_from_t
             )  # fmt: skip
         except ValueError as exc:
             raise fail(exc) from None
+    need = {"three_sample": 3, "four_sample": 4}.get(coning)
+    if need is not None and subsamples != need:
+        raise fail(f"--coning {coning} needs {need} sub-samples per interval: give --subsamples {need} (and the columns dtheta0_x ...)",
+                   param="--subsamples")  # fmt: skip
+    if coning == "two_sample" and subsamples > 2:
+        raise fail(f"--coning two_sample takes 1 or 2 sub-samples, got {subsamples}", param="--subsamples")
     check_output_path(out_path, suffixes=(".csv", ".parquet", ".pq"))
     console = Console(stderr=True)
     try:
@@ -135,9 +144,14 @@ def navigate(imu_file: Path, out_path: Path, init_file: Path | None, init_from_t
             )  # fmt: skip
     except (ImuLogError, ValueError) as exc:
         raise fail(exc) from None
+    except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM: say what was kept, exit 130 as shells do
+        click.echo(f"Error: {exc}", err=True)
+        raise click.exceptions.Exit(130) from None
     if summary.vertical == "free":
-        click.echo("warning: the vertical channel was free (no altimeter): its error grows as e^(t/570 s); "
-                   "give --altitude hold, an alt_aiding column or --altimeter FILE", err=True)  # fmt: skip
+        asked = no_alt_aiding or altitude == "free"
+        advice = "" if asked else "; give --altitude hold, an alt_aiding column or --altimeter FILE"
+        click.echo(f"warning: the vertical channel was free ({'as asked' if asked else 'no altimeter'}): its height error grows "
+                   f"as e^(t/570 s){advice}", err=True)  # fmt: skip
     _print_navigation_summary(summary, imu_file, out_path)
 
 
@@ -151,7 +165,7 @@ def _ranges(spec: str | None) -> dict[str, float]:
     for key, text in (parse_pairs(spec, param="--range") or {}).items():
         if key not in ("gyro", "accel"):
             raise fail(f"ranges are given for gyro and accel, got {key!r}", param="--range")
-        m = re.fullmatch(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*\*?\s*(.+)", text)
+        m = re.fullmatch(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*\*?\s*([^\d\s.+-].*)", text)
         try:
             if m is None:
                 raise ValueError(f"{text!r} is not a number with a unit (e.g. 450deg/s, 16g)")

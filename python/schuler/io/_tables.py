@@ -175,7 +175,9 @@ class TableWriter:
         self._fh: BinaryIO | None = None
         self._csv: pacsv.CSVWriter | None = None
         self._pq: pq.ParquetWriter | None = None
-        self._tmp = self.path.with_name(f".{self.path.stem}.{os.getpid()}.tmp{self.path.suffix}")
+        # Beside the real file (through a symlink), so the rename replaces the target, not the link.
+        self._target = self.path.resolve() if self.path.is_symlink() else self.path
+        self._tmp = self._target.with_name(f".{self._target.stem}.{os.getpid()}.tmp{self._target.suffix}")
         if self.format == "csv":
             fh = self._tmp.open("wb")
             self._fh = fh
@@ -230,11 +232,18 @@ class TableWriter:
             self._pq = None
 
     def close(self) -> None:
-        """Finishes the file and moves it to :attr:`path` (replacing a previous file)."""
+        """Finishes the file and moves it to :attr:`path` (replacing a previous file, whose
+        permissions it takes). If finishing fails (a full disk), nothing replaces ``path``."""
         if not self._tmp.exists() and self._fh is None and self._pq is None:
             return  # already closed or aborted
-        self._close_handles()
-        os.replace(self._tmp, self.path)
+        try:
+            self._close_handles()
+            if self._target.exists():
+                os.chmod(self._tmp, self._target.stat().st_mode & 0o7777)
+            os.replace(self._tmp, self._target)
+        except BaseException:
+            self.abort()
+            raise
 
     def abort(self, *, keep_partial: bool | None = None) -> Path | None:
         """Abandons the file: the temporary file is deleted (any previous :attr:`path` stays

@@ -3,8 +3,9 @@
 A sample is *flagged* when a ``flags_*`` column of the log (per-sensor status bits,
 ``schuler.imu.FLAG_*``: dropped 1, stuck 2, bias step 4, saturated 8) is non-zero at its row,
 or *saturated* when any of its rates reaches the sensor range given by the caller
-(``range_gyro`` rad/s, ``range_accel`` m/s^2, compared with the interval-mean rate; 99.9 % of
-the range counts, since a clipped output sits at the range minus a quantum).
+(``range_gyro`` rad/s, ``range_accel`` m/s^2; 99.9 % of the range counts, since a clipped
+output sits at the range minus a quantum): for a rate log, a sample at either end of the
+interval (both enter its trapezoid increment); for an increment log, the interval-mean rate.
 
 Bridging replaces the gyro and accelerometer increments of a bad interval by those of the last
 good interval before it (zero-order hold, the usual choice for short dropouts: it keeps the
@@ -68,10 +69,19 @@ class FlaggedSamples:
                 if hit.any():
                     self.report.by_reason[name] = self.report.by_reason.get(name, 0) + int(hit.sum())
             bad |= bits != 0
-        per = theta.reshape(m, -1, 3).sum(axis=1), dv.reshape(m, -1, 3).sum(axis=1)
-        for (lim, inc), name in (((self.range_gyro, per[0]), "gyro at its range"), ((self.range_accel, per[1]), "accelerometer at its range")):
+        if chunk.w_ib_b is not None:
+            # sampled rates: an interval is bad when a sample at either of its ends is at the range
+            samples = (chunk.w_ib_b, chunk.f_ib_b)
+        else:
+            samples = None
+            per = theta.reshape(m, -1, 3).sum(axis=1), dv.reshape(m, -1, 3).sum(axis=1)
+        for i, (lim, name) in enumerate(((self.range_gyro, "gyro at its range"), (self.range_accel, "accelerometer at its range"))):
             if lim is not None:
-                hit = np.max(np.abs(inc), axis=1) >= 0.999 * lim * chunk.dt
+                if samples is not None:
+                    at = np.max(np.abs(samples[i]), axis=1) >= 0.999 * lim
+                    hit = at[:-1] | at[1:]
+                else:
+                    hit = np.max(np.abs(per[i]), axis=1) >= 0.999 * lim * chunk.dt
                 if hit.any():
                     self.report.by_reason[name] = self.report.by_reason.get(name, 0) + int(hit.sum())
                 bad |= hit

@@ -376,9 +376,15 @@ class ImuLogReader:
         self.units: dict[str, str] = {}
         self._factor: dict[str, float] = {}
         self.time_unit = parse_unit("s")
+        used: set[str] = set()
         for c in self._needed:
             group = "t" if c == "t" else ("gyro" if c in self._gyro_cols else "accel" if c in self._accel_cols else None)
-            user = self._user_units.get(c) or (self._user_units.get(group) if group else None) or (self._user_units.get("time") if c == "t" else None)
+            # the most specific declaration wins: the column, its short name (gx..az), its group
+            keys = [c] + ([f"{group[0]}{c[-1]}", group] if group in ("gyro", "accel") else []) + (["t", "time"] if c == "t" else [])
+            key = next((k for k in keys if k in self._user_units), None)
+            user = self._user_units[key] if key is not None else None
+            if key is not None:
+                used.add(key)
             filed = self._file_units.get(c)
             where = f"column {self._file_of.get(c, c)!r}" + (f" (as {c})" if self._file_of.get(c, c) != c else "")
             try:
@@ -405,6 +411,11 @@ class ImuLogReader:
                 self.time_unit = unit
             elif unit.factor != 1.0:
                 self._factor[c] = unit.factor
+        unused = sorted(set(self._user_units) - used)
+        if unused:
+            # A unit for a column that is not read would be silently without effect.
+            raise ImuLogError(self.path, f"units were given for {unused}, which this log does not read: it reads {self._needed} "
+                              f"({self.source}); check the names (gyro, accel, gx..az, or the columns read)")  # fmt: skip
 
     def _choose_columns(self, source: Source | None) -> None:
         cols = set(self.columns)
@@ -503,26 +514,35 @@ class ImuLogReader:
         # blank lines at the very end (as editors leave them) are dropped below.
         po = pacsv.ParseOptions(ignore_empty_lines=False)
         trailing = self._trailing_blank_lines()
-        pending: tuple[int, dict[str, pa.Array]] | None = None
+        # Pieces are held back until more than `trailing` rows follow them, so the rows of the
+        # trailing blank lines (all null) can be cut at the end even across piece boundaries.
+        held: list[tuple[int, pa.RecordBatch]] = []
+        held_rows = 0
+        names = {c: self._file_of[c] for c in self._needed}
         try:
             reader = pacsv.open_csv(self.path, read_options=ro, convert_options=co, parse_options=po)
             for b in reader:
                 # CSV blocks are sized in bytes: cut them to at most chunk_rows rows.
                 for off in range(0, b.num_rows, self.chunk_rows):
                     piece = b.slice(off, self.chunk_rows)
-                    if pending is not None:
-                        yield pending
-                    pending = (start, {c: piece.column(self._file_of[c]) for c in self._needed})
+                    held.append((start, piece))
+                    held_rows += piece.num_rows
                     start += piece.num_rows
+                    while held and held_rows - held[0][1].num_rows >= trailing:
+                        first, out = held.pop(0)
+                        held_rows -= out.num_rows
+                        yield first, {c: out.column(f) for c, f in names.items()}
         except pa.ArrowInvalid as exc:
             self._diagnose_csv(start, str(exc))
-        if pending is not None:
-            first, cols = pending
-            n = len(next(iter(cols.values())))
+        if held:
+            first = held[0][0]
+            tail = pa.Table.from_batches([p for _, p in held]).combine_chunks()
+            n = tail.num_rows
             drop = 0
-            while drop < min(trailing, n) and all(not a[n - 1 - drop].is_valid for a in cols.values()):
+            while drop < min(trailing, n) and all(not tail.column(f)[n - 1 - drop].is_valid for f in names.values()):
                 drop += 1
-            yield first, ({c: a.slice(0, n - drop) for c, a in cols.items()} if drop else cols)
+            tail = tail.slice(0, n - drop)
+            yield first, {c: tail.column(f).combine_chunks() for c, f in names.items()}
 
     def _trailing_blank_lines(self) -> int:
         """Number of blank lines at the end of a CSV file (after the last newline-ended row)."""
@@ -532,10 +552,11 @@ class ImuLogReader:
             fh.seek(max(0, size - 4096))
             tail = fh.read()
         lines = tail.split(b"\n")
-        if lines and lines[-1].strip() == b"":
+        if lines and lines[-1].strip(b"\r") == b"":
             lines = lines[:-1]  # the newline ending the last line
         k = 0
-        while k < len(lines) and lines[len(lines) - 1 - k].strip() == b"":
+        # only empty lines: Arrow reads them as rows of nulls (a line of spaces is a malformed row)
+        while k < len(lines) and lines[len(lines) - 1 - k].strip(b"\r") == b"":
             k += 1
         return k
 
@@ -557,7 +578,7 @@ class ImuLogReader:
                     try:
                         pa.array([v]).cast(self._csv_time_type() if c == "t" else pa.float64())
                     except pa.ArrowInvalid:
-                        what = "an ISO 8601 time" if c == "t" and self.time_unit.iso else "a number"
+                        what = ("an ISO 8601 time" if self.time_unit.iso else "an integer count of ns") if c == "t" and self._csv_time_type() != pa.float64() else "a number"
                         raise ImuLogError(self.path, f"column {self._file_of[c]!r} at {self._where(row)}: cannot parse {v!r} as {what}", row=row, column=c) from None
         raise ImuLogError(self.path, f"cannot parse the CSV data after {self._where(rows_done)}: {arrow_message}", row=rows_done + 1)
 
@@ -604,6 +625,8 @@ class ImuLogReader:
                 # Float time: its resolution limits every interval (Unix seconds: 2.4e-7 s).
                 self.time_resolution = max(self.time_resolution, float(np.spacing(np.max(np.abs(vals)))) * self.time_unit.factor if len(vals) else 0.0)
                 if self.time_unit.factor != 1.0:
+                    # intervals from the unscaled values (exact for whole ms or us below 2^53)
+                    self._t_int = (vals, self.time_unit.factor)
                     vals = vals * self.time_unit.factor
             elif c == "t" and self._t_int is not None:
                 self.time_resolution = max(self.time_resolution, self._t_int[1])
@@ -625,8 +648,8 @@ class ImuLogReader:
                 self.time_unit = parse_unit("iso")
                 self.units["t"] = "iso"
             return pa.timestamp("ns", tz="UTC") if _TZ_RE.search(first) else pa.timestamp("ns")
-        if self.time_unit.factor < 1.0 and re.fullmatch(r"[-+]?\d+", first):
-            return pa.int64()
+        if self.time_unit.factor < 1e-6 and re.fullmatch(r"[-+]?\d+", first):
+            return pa.int64()  # ns: Unix ns (1.7e18) exceed a double's 2^53 integers; ms and us do not
         return pa.float64()
 
     def _check_epoch_row(self, cols: dict[str, FloatArray]) -> None:
@@ -650,11 +673,11 @@ class ImuLogReader:
         full = t if t_prev is None else np.concatenate(([t_prev], t))
         dt = np.diff(full)
         if self._t_int is not None:
-            ints, factor = self._t_int
-            ifull = ints if self._t_prev_int is None else np.concatenate(([self._t_prev_int], ints))
-            if len(ifull) == len(full):
-                dt = np.diff(ifull).astype(np.float64) * factor
-            self._t_prev_int = int(ints[-1]) if len(ints) else self._t_prev_int
+            raw, factor = self._t_int  # int64 counts or unscaled float time
+            rfull = raw if self._t_prev_int is None else np.concatenate((np.asarray([self._t_prev_int], dtype=raw.dtype), raw))
+            if len(rfull) == len(full):
+                dt = np.diff(rfull).astype(np.float64) * factor
+            self._t_prev_int = raw[-1] if len(raw) else self._t_prev_int
         offset = 2 if t_prev is None else 1  # data row (1-based) of dt[0] minus start
         bad = ~(dt > 0.0)
         if bad.any():
@@ -688,7 +711,7 @@ class ImuLogReader:
 
     def __iter__(self) -> Iterator[ImuChunk]:
         self._nominal_dt = None
-        self._t_prev_int: int | None = None
+        self._t_prev_int: Any = None
         k = self.subsamples
         epoch_nullable = [*self._gyro_cols, *self._accel_cols] if self.source == "increments" else []
         if self.has_alt_aiding:
@@ -762,9 +785,15 @@ class ImuLogReader:
         return None
 
     def read_epoch(self) -> dict[str, float]:
-        """``t`` and the truth columns of data row 1 (reads the first chunk only)."""
-        for _ in self:
-            break
+        """``t`` and the truth columns of data row 1 (reads the first two rows only, so a
+        defect further down is met when the rows are read, not here)."""
+        size = self.chunk_rows
+        self.chunk_rows = 2
+        try:
+            for _ in self:
+                break
+        finally:
+            self.chunk_rows = size
         if not hasattr(self, "epoch"):
             raise ImuLogError(self.path, "the file has a header but no data rows")
         return dict(self.epoch)

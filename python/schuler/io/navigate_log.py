@@ -22,7 +22,7 @@ import numpy as np
 from schuler._validate import FloatArray
 from schuler.attitude import quat_conjugate, quat_from_euler, quat_multiply, rotvec_from_quat
 from schuler.earth import check_alt, lla_to_ned
-from schuler.io.imu_log import ImuChunk, ImuLogReader, Source
+from schuler.io.imu_log import ImuChunk, ImuLogError, ImuLogReader, Source
 from schuler.io.flagged import FlaggedSamples, FlagReport
 from schuler.io.physics_check import PhysicsCheck, check_log_physics, require_physics
 from schuler.io.solution import SolutionWriter
@@ -217,7 +217,14 @@ def navigate_log(
     from schuler.strapdown import Navigator, increments_from_rates
 
     flagger = FlaggedSamples(range_gyro=range_gyro, range_accel=range_accel, bridge=bridge_flagged)
-    check = check_log_physics(reader, lat=init.lat, alt=init.alt, c_nb=np.asarray(dcm_from_quat(init.q_nb())), v_n=init.v_n)
+    try:
+        check = check_log_physics(reader, lat=init.lat, alt=init.alt, c_nb=np.asarray(dcm_from_quat(init.q_nb())), v_n=init.v_n)
+    except ImuLogError as exc:
+        if physics_check:
+            exc.args = (f"{exc} (no solution written to {out_path})",)
+            raise
+        # not enforced: navigate up to the defect (and keep the rows before it, on request)
+        check = PhysicsCheck(notes=[f"not checked: {exc}"])
     if physics_check:
         require_physics(check, reader.path)
 
@@ -292,10 +299,11 @@ def navigate_log(
                 if progress is not None:
                     progress(summary.t_end, summary.intervals)
             summary.rows_written = writer.rows
-    except (ValueError, OSError) as exc:
+    except (ValueError, OSError, KeyboardInterrupt) as exc:
         # The writer kept any previous file; say so, and where the partial rows went if kept.
         kept = f"; the rows computed so far are in {writer.partial_path}" if writer.partial_path else ""
-        exc.args = (f"{exc} (no solution written to {out_path}{kept})",)
+        what = str(exc) or f"interrupted after t = {summary.t_end!r} s"
+        exc.args = (f"{what} (no solution written to {out_path}{kept})",)
         raise
     fin = nav.state()
     summary.final = {

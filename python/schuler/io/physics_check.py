@@ -6,14 +6,19 @@ while the vehicle is at rest is known: the accelerometers sense the reaction to 
 ``f_b = c_bn (-g_n)`` (magnitude = local normal gravity, direction = up in body axes), and the
 gyros sense the earth rate ``w_b = c_bn w_ie_n`` (7.292e-5 rad/s) plus their bias. So:
 
-1. *Coarse, always*: over the first ``scan_s`` seconds the median specific-force magnitude must
-   lie within [0.3, 4] g and the median rate magnitude below 3 rad/s; otherwise the units are
-   wrong whatever the motion.
-2. *Strict, when the record starts at rest* (initial speed < 0.5 m/s and the accelerometer
-   norm steady: relative spread < 2 % over 1-s windows from the start): over that static
-   interval (at most ``window_s``), the mean specific force must match local gravity within
-   3 % in magnitude and 5° in direction (against the initial attitude), and the mean rate must
-   not exceed 0.05 rad/s (far above any gyro's bias at rest).
+0. *Always*: the median sample interval must be below 2 s (ms, us or ns read as s are not).
+1. *Coarse, always*: over the first ``scan_s`` seconds a median specific-force magnitude
+   outside [0.3, 4] g that a unit explains (near 1 m/s²: g; near 1000: mg) is refused; any
+   motion stays within it, so this holds for a record that starts moving. (Rates are not
+   checked coarsely: coning and rate-table motions reach 10 rad/s, and a car's median rate in
+   deg/s read as rad/s is still small.)
+2. *Strict, when the record starts at rest* (initial speed < 0.5 m/s; at least two 1-s windows
+   from the start with the accelerometer norm steady to 2 % and the same mean vector to 2 %):
+   over that static interval (at most ``window_s``), the mean specific force must match local
+   gravity within 3 % in magnitude and 5° in direction (against the initial attitude), and the
+   mean rate must not exceed 0.35 rad/s (20 deg/s, above any uncalibrated MEMS gyro's offset;
+   a deg/s log with a smaller offset is caught only through the earth rate, for gyros good
+   enough to see it: 57.3 x the earth rate along its direction).
 
 Each failure says what the data look like (g, mg, ft/s², deg/s, deg/h, z up, a swapped axis,
 a tilted start) and how to declare it (``units={"accel": "g"}`` / ``--units accel=g``,
@@ -40,7 +45,9 @@ STATIC_SPREAD = 0.02
 #: Tolerances of the strict check.
 GRAVITY_TOL = 0.03
 TILT_TOL_DEG = 5.0
-RATE_AT_REST_MAX = 0.05  # rad/s
+RATE_AT_REST_MAX = 0.35  # rad/s (20 deg/s: above the zero-rate offset of any uncalibrated MEMS gyro)
+#: Consecutive static 1-s windows needed for the strict check.
+MIN_STATIC_WINDOWS = 2
 OMEGA_IE = 7.292115e-5  # rad/s, WGS84 (NIMA TR8350.2)
 
 
@@ -132,18 +139,26 @@ def check_log_physics(
         w_ie_n = np.asarray(earth_rate_n(lat), dtype=np.float64)
     g = float(np.linalg.norm(g_n))
     out.g_expected = g
-    fn, wn = np.linalg.norm(f, axis=1), np.linalg.norm(w, axis=1)
+    fn = np.linalg.norm(f, axis=1)
     span = f"t = {t[0]:.6g}..{t[-1]:.6g} s"
-    # 1. coarse: any vehicle's specific force stays within [0.3, 4] g and rates below 3 rad/s.
-    med_f, med_w = float(np.median(fn)), float(np.median(wn))
     accel_units = {"g": G0, "mg": G0 * 1e-3, "ft/s^2": 0.3048, "ug": G0 * 1e-6}
-    if not 0.3 * g <= med_f <= 4.0 * g:
-        guess = _unit_guess(med_f, g, accel_units, 0.3)
-        like = f"; it looks like {guess}: declare it (--units accel={guess})" if guess else "; declare the accelerometer unit (--units accel=...)"
-        out.problems.append(f"the median specific force over {span} is {med_f:.6g} m/s^2 as read, not within [0.3, 4] x gravity ({g:.4f} m/s^2){like}")
-    if med_w > 3.0:
-        out.problems.append(f"the median angular rate over {span} is {med_w:.6g} rad/s as read ({math.degrees(med_w):.4g} deg/s), more than "
-                            "any vehicle turns for long; the gyro columns look like deg/s: declare it (--units gyro=deg/s)")  # fmt: skip
+    # 0. the sample interval: an IMU samples at 0.5 Hz to 100 kHz; ms/us/ns read as s do not.
+    dt_med = float(np.median(np.diff(t))) if len(t) > 1 else math.nan
+    if dt_med > 2.0:
+        guess = next((u for u, k in (("ms", 1e-3), ("us", 1e-6), ("ns", 1e-9)) if 1e-5 <= dt_med * k <= 2.0), None)
+        like = f"; t looks like it is in {guess}: declare it (--units t={guess})" if guess else "; declare the time unit (--units t=...)"
+        out.problems.append(f"the median sample interval is {dt_med:.6g} s as read (t in s), far longer than an IMU's{like}")
+        return out  # rates made from these intervals say nothing about the sensor units
+    # 1. coarse, whatever the motion: a median specific force near 1 (or 1000) m/s^2 is a
+    # specific force in g (mg): no vehicle's stays that far below gravity for long.
+    med_f = float(np.median(fn))
+    coarse = {"g": G0, "mg": G0 * 1e-3, "ug": G0 * 1e-6}
+    guess = _unit_guess(med_f, g, coarse, 0.3) if not 0.3 * g <= med_f <= 4.0 * g else None
+    if guess is not None:
+        out.problems.append(f"the median specific force over {span} is {med_f:.6g} m/s^2 as read, not within [0.3, 4] x gravity ({g:.4f} m/s^2); "
+                            f"it looks like {guess}: declare it (--units accel={guess})")  # fmt: skip
+    elif not 0.3 * g <= med_f <= 4.0 * g:
+        out.notes.append(f"the median specific force over {span} is {med_f:.6g} m/s^2 ({med_f / g:.3g} g): unusual, but no unit explains it")
     # 2. strict: a static start.
     speed = float(np.linalg.norm(np.asarray(v_n, dtype=np.float64)))
     if speed >= 0.5:
@@ -152,16 +167,24 @@ def check_log_physics(
     rate = 1.0 / float(np.median(np.diff(t))) if len(t) > 1 else 0.0
     per = max(10, int(round(rate)))  # samples per 1-s window (at least 10)
     n_win = min(len(t) // per, int(window_s * rate / per) if rate else 0)
+    # Static: each 1-s window's accelerometer norm steady, and every window's mean specific
+    # force equal to the first's (a constant acceleration is steady too, but changes the mean).
     static = 0
+    ref: FloatArray | None = None
     for k in range(max(n_win, 0)):
         seg = fn[k * per : (k + 1) * per]
         mean = float(np.mean(seg))
         if mean <= 0.0 or float(np.std(seg)) > STATIC_SPREAD * mean:
             break
+        vec = f[k * per : (k + 1) * per].mean(axis=0)
+        if ref is None:
+            ref = vec
+        elif float(np.linalg.norm(vec - ref)) > STATIC_SPREAD * float(np.linalg.norm(ref)):
+            break
         static += 1
-    if static == 0:
-        out.notes.append(f"the record does not start static (accelerometer norm varies by more than {STATIC_SPREAD:.0%} in its first second): "
-                         "units and axes checked only coarsely")  # fmt: skip
+    if static < MIN_STATIC_WINDOWS:
+        out.notes.append(f"the record does not start static for {MIN_STATIC_WINDOWS} s (accelerometer norm or mean changes by more than "
+                         f"{STATIC_SPREAD:.0%}): units and axes checked only coarsely")  # fmt: skip
         return out
     sl = slice(0, static * per)
     out.checked = True
@@ -213,8 +236,8 @@ def _direction_problem(f_mean: FloatArray, f_exp: FloatArray, angle: float, span
                        "the file's axes (--axes with three letters F/B, R/L, D/U for its x, y, z, or a 3x3 matrix)")  # fmt: skip
     roll = math.degrees(math.atan2(-f_mean[1], -f_mean[2]))
     pitch = math.degrees(math.atan2(f_mean[0], math.hypot(f_mean[1], f_mean[2])))
-    return head + (f": the IMU is tilted; the accelerometers say roll {roll:+.2f} deg, pitch {pitch:+.2f} deg: give the initial attitude "
-                   f"(--init-roll-deg {roll:.2f} --init-pitch-deg {pitch:.2f})")
+    return head + (f": the IMU is tilted (or it was not at rest); the accelerometers say roll {roll:+.2f} deg, pitch {pitch:+.2f} deg "
+                   f"if it was: give the initial attitude (--init-roll-deg {roll:.2f} --init-pitch-deg {pitch:.2f})")
 
 
 def require_physics(check: PhysicsCheck, path: Any) -> None:
