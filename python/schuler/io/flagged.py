@@ -59,7 +59,7 @@ class FlaggedSamples:
         self.report = FlagReport()
         self._last: tuple[FloatArray, FloatArray] | None = None
 
-    def _bad(self, chunk: Any, theta: FloatArray, dv: FloatArray) -> FloatArray:
+    def _bad(self, chunk: Any, theta: FloatArray, dv: FloatArray) -> np.ndarray[Any, np.dtype[np.bool_]]:
         m = len(chunk)
         bad = np.zeros(m, dtype=bool)
         for col in chunk.flags.values():

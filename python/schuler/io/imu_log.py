@@ -315,6 +315,8 @@ class ImuLogReader:
                     raise ImuLogError(self.path, f"column {f.name!r} has type {f.type}; numbers (float64) expected", column=f.name)
         self._nominal_dt: float | None = None
         self.time_resolution = 0.0
+        self._t_int: tuple[Any, float] | None = None  # (raw time values of the batch, factor to s)
+        self._t_prev_int: Any = None  # raw time value of the previous batch's last row
 
     # -- header checks -------------------------------------------------------------------
     def _map_columns(self, columns: Mapping[str, str] | None, units: Mapping[str, str] | None, file_units: dict[str, str]) -> None:
@@ -711,7 +713,7 @@ class ImuLogReader:
 
     def __iter__(self) -> Iterator[ImuChunk]:
         self._nominal_dt = None
-        self._t_prev_int: Any = None
+        self._t_prev_int = None
         k = self.subsamples
         epoch_nullable = [*self._gyro_cols, *self._accel_cols] if self.source == "increments" else []
         if self.has_alt_aiding:
