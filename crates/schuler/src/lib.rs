@@ -8,6 +8,7 @@
 pub mod allan;
 pub mod attitude;
 pub mod earth;
+pub mod estimation;
 pub mod error;
 pub mod imu;
 pub mod performance;

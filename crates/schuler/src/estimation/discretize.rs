@@ -1,0 +1,1 @@
+//! (in progress: the error-model and covariance-analysis work of issue 9)

@@ -1,0 +1,1 @@
+//! (in progress: the filter and smoother work of issue 9)
