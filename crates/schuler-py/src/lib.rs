@@ -6,7 +6,9 @@ use pyo3::prelude::*;
 mod allan;
 mod attitude;
 mod convert;
+mod covariance;
 mod earth;
+mod estimation;
 mod geoid;
 mod gravity;
 mod imu;
@@ -28,5 +30,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     trajectory::register(m)?;
     strapdown::register(m)?;
     performance::register(m)?;
+    covariance::register(m)?;
+    estimation::register(m)?;
     Ok(())
 }
