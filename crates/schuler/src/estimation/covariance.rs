@@ -1,1 +1,399 @@
-//! (in progress: the error-model and covariance-analysis work of issue 9)
+//! Covariance analysis: propagate the error covariance `P` of an INS along a trajectory with
+//! no measurements, `P(t_{j+1}) = Φ_j P(t_j) Φ_jᵀ + Q_j`, the nominal navigation state being
+//! the truth of the trajectory generator (errors small, so the model linearized on the truth
+//! and on the estimate agree to first order).
+//!
+//! **Skipping.** `F` is evaluated at every IMU epoch `i` (interval `Δt`) and its transition
+//! `Φ_i = I + F_iΔt + (F_iΔt)²/2` accumulated, `Φ_j = Φ_{i+k−1} ⋯ Φ_i`, over `k` epochs before
+//! each covariance step (the `n³` products of `Φ P Φᵀ` then run at `1/k` of the IMU rate);
+//! the process noise of the `kΔt` step is the trapezoid `Q_j = ½ (Φ_j Qc(t_i) Φ_jᵀ + Qc(t_{i+k}))
+//! kΔt`, `Qc = G Q Gᵀ` (second order in `kΔt`, like the series of [`super::discretize`]). The
+//! accumulation exploits the structure of `F` (≈ 130 non-zeros of up to 28²) so one epoch
+//! costs ~2 n·nnz flops. The error of skipping is measured in `docs/estimation.md`.
+//!
+//! **Noise from the IMU spec** ([`ImuNoise::from_spec`], the same fields the simulator
+//! draws from): ARW/VRW → white-noise PSD (root-PSD squared); bias random walk → the PSD of a
+//! random-walk bias block; turn-on bias and scale factor (`√(P_0 + k ΔP)` at turn-on `k`) →
+//! the initial variance of random-constant blocks (plus the scale random walk); the 1/f bias
+//! instability → one Gauss–Markov process per axis moment-matched to the simulator's own
+//! synthesis (a sum of Gauss–Markov processes of variance `s²` at corners `f_j`, see
+//! [`crate::imu::random::flicker_corners`]): the same variance `Σ s²` and the same
+//! zero-frequency PSD `4 Σ s² τ_j` (hence the same long-term growth of `∫ b dt`), i.e.
+//! `σ² = Σ s²`, `τ = mean τ_j`, `τ_j = 1/(2π f_j)`; an explicit GM term is merged the same
+//! way. Not modelled (no states in this step): misalignments, fixed (deterministic) biases
+//! and scale factors, nonlinearity, g-sensitivity, quantization, temperature, harmonics.
+
+use nalgebra::{DMatrix, Vector3};
+
+use super::error_model::{ErrorModel, NominalState, ProcessNoise};
+use super::state::{BiasModel, BlockKind, StateLayout};
+use crate::attitude::{dcm_from_quat, Quat};
+use crate::imu::random::flicker_corners;
+use crate::imu::spec::ImuSpec;
+use crate::imu::units as u;
+use crate::strapdown::VerticalChannel;
+use crate::trajectory::{GenOptions, Generator, Trajectory};
+use crate::{Error, Result};
+
+/// Noise of one sensor triad in SI, per body axis.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SensorNoise {
+    /// White-noise root-PSD (ARW rad/s/√Hz or VRW m/s²/√Hz).
+    pub white: [f64; 3],
+    /// Bias random-walk intensity, units/√s.
+    pub bias_rw: [f64; 3],
+    /// Gauss–Markov σ (units) and correlation time (s), the moment-matched sum of the explicit
+    /// GM term and the 1/f bias instability.
+    pub markov_sigma: [f64; 3],
+    /// Gauss–Markov correlation time, s (0 when `markov_sigma` is 0).
+    pub markov_tau: [f64; 3],
+    /// Turn-on bias σ at the spec's turn-on index, units.
+    pub bias0: f64,
+    /// Turn-on scale-factor σ, dimensionless.
+    pub scale0: f64,
+    /// Scale-factor random walk, 1/√s.
+    pub scale_rw: [f64; 3],
+}
+
+/// Noise of a whole IMU (gyro triad, accelerometer triad), SI.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ImuNoise {
+    /// Gyros (rad/s units).
+    pub gyro: SensorNoise,
+    /// Accelerometers (m/s² units).
+    pub accel: SensorNoise,
+}
+
+/// `(σ², τ)` of a set of Gauss–Markov components merged into one with the same variance and
+/// zero-frequency PSD.
+fn merge_markov(parts: &[(f64, f64)]) -> (f64, f64) {
+    let var: f64 = parts.iter().map(|p| p.0).sum();
+    if var <= 0.0 {
+        return (0.0, 0.0);
+    }
+    (var, parts.iter().map(|p| p.0 * p.1).sum::<f64>() / var)
+}
+
+fn flicker_parts(b: f64, f_lo: f64, f_hi: f64) -> Vec<(f64, f64)> {
+    if b <= 0.0 {
+        return Vec::new();
+    }
+    let (corners, s) = flicker_corners(b, f_lo, f_hi);
+    corners.iter().map(|fc| (s * s, 1.0 / (2.0 * std::f64::consts::PI * fc))).collect()
+}
+
+fn triad(arg: &'static str, v: &[f64]) -> Result<[f64; 3]> {
+    if v.len() != 3 {
+        return Err(Error::Shape { arg, expected: "3 values (a triad of sensors)".into(), got: format!("{} values", v.len()) });
+    }
+    Ok([v[0], v[1], v[2]])
+}
+
+impl SensorNoise {
+    #[allow(clippy::too_many_arguments)]
+    fn build(
+        white: [f64; 3],
+        bias_rw: [f64; 3],
+        gm: ([f64; 3], [f64; 3]),
+        flicker: ([f64; 3], f64, f64),
+        bias0: f64,
+        scale0: f64,
+        scale_rw: [f64; 3],
+    ) -> SensorNoise {
+        let mut sn = SensorNoise { white, bias_rw, bias0, scale0, scale_rw, ..SensorNoise::default() };
+        for i in 0..3 {
+            let mut parts = flicker_parts(flicker.0[i], flicker.1, flicker.2);
+            if gm.0[i] > 0.0 && gm.1[i] > 0.0 {
+                parts.push((gm.0[i] * gm.0[i], gm.1[i]));
+            }
+            let (var, tau) = merge_markov(&parts);
+            sn.markov_sigma[i] = var.sqrt();
+            sn.markov_tau[i] = tau;
+        }
+        sn
+    }
+}
+
+impl ImuNoise {
+    /// The noise of `spec` (datasheet units) in SI, through [`crate::imu::units`]. Errors:
+    /// clusters that are not triads.
+    pub fn from_spec(spec: &ImuSpec) -> Result<ImuNoise> {
+        let k = spec.turn_on as f64;
+        let g = &spec.gyro;
+        let a = &spec.accel;
+        let m3 = |x: [f64; 3], f: fn(f64) -> f64| [f(x[0]), f(x[1]), f(x[2])];
+        let turn = |p0: f64, d: f64| (p0 * p0 + k * d * d).sqrt();
+        let gyro = SensorNoise::build(
+            m3(triad("gyro.arw_deg_rt_h", &g.arw_deg_rt_h)?, u::deg_rt_h),
+            m3(triad("gyro.bias_rw_dph_rt_h", &g.bias_rw_dph_rt_h)?, u::dph_rt_h),
+            (m3(triad("gyro.gm_sigma_dph", &g.gm_sigma_dph)?, u::dph), triad("gyro.gm_tau_s", &g.gm_tau_s)?),
+            (m3(triad("gyro.bias_instability_dph", &g.bias_instability_dph)?, u::dph), g.flicker_f_lo_hz, g.flicker_f_hi_hz),
+            u::dph(turn(g.bias_turn_on_dph, g.bias_turn_on_delta_dph)),
+            u::ppm(turn(g.scale_turn_on_ppm, g.scale_turn_on_delta_ppm)),
+            m3(triad("gyro.scale_rw_ppm_rt_h", &g.scale_rw_ppm_rt_h)?, u::ppm_rt_h),
+        );
+        let accel = SensorNoise::build(
+            m3(triad("accel.vrw_m_s_rt_h", &a.vrw_m_s_rt_h)?, u::m_s_rt_h),
+            m3(triad("accel.bias_rw_ug_rt_h", &a.bias_rw_ug_rt_h)?, u::ug_rt_h),
+            (m3(triad("accel.gm_sigma_ug", &a.gm_sigma_ug)?, u::ug), triad("accel.gm_tau_s", &a.gm_tau_s)?),
+            (m3(triad("accel.bias_instability_ug", &a.bias_instability_ug)?, u::ug), a.flicker_f_lo_hz, a.flicker_f_hi_hz),
+            u::ug(turn(a.bias_turn_on_ug, a.bias_turn_on_delta_ug)),
+            u::ppm(turn(a.scale_turn_on_ppm, a.scale_turn_on_delta_ppm)),
+            m3(triad("accel.scale_rw_ppm_rt_h", &a.scale_rw_ppm_rt_h)?, u::ppm_rt_h),
+        );
+        Ok(ImuNoise { gyro, accel })
+    }
+
+    /// The layout with the blocks this noise needs: a bias block per cluster when it has a
+    /// turn-on bias (random constant) or a bias random walk (random walk), a Gauss–Markov
+    /// block when it has a GM/1-f term, a scale block when it has a turn-on scale factor or a
+    /// scale random walk, and the altimeter-loop block when `altimeter`.
+    pub fn layout(&self, altimeter: bool) -> Result<StateLayout> {
+        let mut l = StateLayout::nav();
+        let any = |x: &[f64; 3]| x.iter().any(|v| *v > 0.0);
+        for (s, gyro) in [(&self.gyro, true), (&self.accel, false)] {
+            if s.bias0 > 0.0 || any(&s.bias_rw) {
+                let m = if any(&s.bias_rw) { BiasModel::RandomWalk } else { BiasModel::RandomConstant };
+                l = l.with(if gyro { BlockKind::GyroBias(m) } else { BlockKind::AccelBias(m) })?;
+            }
+        }
+        for (s, gyro) in [(&self.gyro, true), (&self.accel, false)] {
+            if any(&s.markov_sigma) {
+                let tau = s.markov_tau.map(|t| if t > 0.0 { t } else { 1.0 });
+                let m = BiasModel::GaussMarkov { tau };
+                l = l.with(if gyro { BlockKind::GyroMarkov(m) } else { BlockKind::AccelMarkov(m) })?;
+            }
+        }
+        for (s, gyro) in [(&self.gyro, true), (&self.accel, false)] {
+            if s.scale0 > 0.0 || any(&s.scale_rw) {
+                l = l.with(if gyro { BlockKind::GyroScale } else { BlockKind::AccelScale })?;
+            }
+        }
+        if altimeter {
+            l = l.with(BlockKind::AltimeterLoop)?;
+        }
+        Ok(l)
+    }
+
+    /// The process-noise densities of the driving noises.
+    pub fn process_noise(&self) -> ProcessNoise {
+        let sq = |x: [f64; 3]| x.map(|v| v * v);
+        let gm = |s: &SensorNoise| {
+            let mut q = [0.0; 3];
+            for i in 0..3 {
+                if s.markov_tau[i] > 0.0 {
+                    q[i] = 2.0 * s.markov_sigma[i].powi(2) / s.markov_tau[i];
+                }
+            }
+            q
+        };
+        ProcessNoise {
+            gyro_white: sq(self.gyro.white),
+            accel_white: sq(self.accel.white),
+            gyro_bias: sq(self.gyro.bias_rw),
+            accel_bias: sq(self.accel.bias_rw),
+            gyro_markov: gm(&self.gyro),
+            accel_markov: gm(&self.accel),
+            gyro_scale: sq(self.gyro.scale_rw),
+            accel_scale: sq(self.accel.scale_rw),
+        }
+    }
+
+    /// The initial covariance of `layout` from the turn-on σ's and the GM steady state (the
+    /// navigation block zero), diagonal.
+    pub fn initial_covariance(&self, layout: &StateLayout) -> DMatrix<f64> {
+        let n = layout.len();
+        let mut p = DMatrix::zeros(n, n);
+        for b in layout.blocks() {
+            let var: [f64; 3] = match b.kind {
+                BlockKind::GyroBias(_) => [self.gyro.bias0.powi(2); 3],
+                BlockKind::AccelBias(_) => [self.accel.bias0.powi(2); 3],
+                BlockKind::GyroMarkov(_) => self.gyro.markov_sigma.map(|s| s * s),
+                BlockKind::AccelMarkov(_) => self.accel.markov_sigma.map(|s| s * s),
+                BlockKind::GyroScale => [self.gyro.scale0.powi(2); 3],
+                BlockKind::AccelScale => [self.accel.scale0.powi(2); 3],
+                _ => continue,
+            };
+            for j in 0..b.len.min(3) {
+                p[(b.start + j, b.start + j)] = var[j];
+            }
+        }
+        p
+    }
+}
+
+/// Options of [`propagate`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Options {
+    /// IMU interval, s.
+    pub dt: f64,
+    /// Number of IMU intervals.
+    pub steps: usize,
+    /// IMU epochs accumulated into one covariance step (`k ≥ 1`).
+    pub skip: usize,
+    /// IMU epochs between outputs (a multiple of `skip`).
+    pub output_every: usize,
+    /// Vertical channel of the navigator analysed.
+    pub vertical: VerticalChannel,
+}
+
+/// Covariance history: `t` (m) s and `cov` (m × n × n, row-major), row 0 the start.
+#[derive(Debug, Clone, PartialEq)]
+pub struct History {
+    /// Output times, s from the trajectory start.
+    pub t: Vec<f64>,
+    /// Covariances, m·n·n values.
+    pub cov: Vec<f64>,
+    /// Number of states.
+    pub n: usize,
+    /// `"name unit"` of every state.
+    pub labels: Vec<String>,
+}
+
+fn nominal(truth: &crate::trajectory::TruthSample, th: &[f64; 3], dv: &[f64; 3], dt: f64) -> NominalState {
+    NominalState {
+        lat: truth.lat,
+        alt: truth.alt,
+        v_n: Vector3::from(truth.v_n),
+        c_nb: dcm_from_quat(Quat::from_array(truth.q_nb)),
+        f_b: Vector3::new(dv[0], dv[1], dv[2]) / dt,
+        w_b: Vector3::new(th[0], th[1], th[2]) / dt,
+    }
+}
+
+/// `Y = A X` for `A` given by its non-zeros `(row, col, value)`; `X`, `Y` dense n×n
+/// column-major slices.
+#[inline]
+fn sparse_mul(nz: &[(usize, usize, f64)], x: &[f64], y: &mut [f64], n: usize) {
+    y.fill(0.0);
+    for &(r, c, a) in nz {
+        for j in 0..n {
+            y[r + j * n] += a * x[c + j * n];
+        }
+    }
+}
+
+/// Checks that `p` is symmetric positive definite (Cholesky), naming `arg`.
+pub fn check_pd(arg: &'static str, p: &DMatrix<f64>) -> Result<()> {
+    crate::error::check_finite(arg, p.as_slice())?;
+    let asym = (p - p.transpose()).amax();
+    if asym > 1e-9 * p.amax().max(f64::MIN_POSITIVE) {
+        return Err(Error::OutOfRange { arg, message: format!("must be symmetric (largest |P − Pᵀ| = {asym:.3e})") });
+    }
+    if p.clone().cholesky().is_none() {
+        return Err(Error::OutOfRange { arg, message: "must be positive definite (Cholesky factorization failed)".into() });
+    }
+    Ok(())
+}
+
+/// Propagates `p0` (n×n, the layout of `model`) along `traj` sampled every `opts.dt` for
+/// `opts.steps` intervals; returns `P` every `opts.output_every` epochs (and at the start).
+pub fn propagate(traj: &Trajectory, model: &ErrorModel, noise: &ProcessNoise, p0: &DMatrix<f64>, opts: &Options) -> Result<History> {
+    let n = model.n();
+    if p0.nrows() != n || p0.ncols() != n {
+        return Err(Error::Shape { arg: "p0", expected: format!("shape {n}×{n} (the state layout)"), got: format!("{}×{}", p0.nrows(), p0.ncols()) });
+    }
+    crate::error::check_finite("p0", p0.as_slice())?;
+    if opts.skip == 0 || opts.output_every == 0 || opts.output_every % opts.skip != 0 {
+        return Err(Error::OutOfRange {
+            arg: "skip",
+            message: format!("skip ({}) must be >= 1 and divide output_every ({} epochs)", opts.skip, opts.output_every),
+        });
+    }
+    let dt = opts.dt;
+    let q_diag = model.q_diagonal(noise);
+    let mut gen = Generator::new(traj, dt, 1, GenOptions::default())?;
+    let rows = opts.steps / opts.output_every + 1;
+    let mut hist = History { t: Vec::with_capacity(rows), cov: Vec::with_capacity(rows * n * n), n, labels: model.layout().labels() };
+    let push = |h: &mut History, t: f64, p: &DMatrix<f64>| {
+        h.t.push(t);
+        for i in 0..n {
+            for j in 0..n {
+                h.cov.push(p[(i, j)]);
+            }
+        }
+    };
+    let mut p = 0.5 * (p0 + p0.transpose());
+    let t0 = traj.start().t0;
+    push(&mut hist, 0.0, &p);
+    let mut f = DMatrix::zeros(n, n);
+    let mut g = DMatrix::zeros(n, model.noise_dim());
+    let mut qc0 = DMatrix::zeros(n, n);
+    let mut qc1 = DMatrix::zeros(n, n);
+    let mut phi = DMatrix::<f64>::identity(n, n);
+    let mut y = vec![0.0; n * n];
+    let mut z = vec![0.0; n * n];
+    let mut nz: Vec<(usize, usize, f64)> = Vec::with_capacity(n * n);
+    let (mut th_sub, mut dv_sub) = ([0.0; 3], [0.0; 3]);
+    let mut truth = gen.truth()?;
+    let mut in_block = 0usize;
+    let mut have_qc0 = false;
+    for step in 0..opts.steps {
+        let (th, dv) = gen.advance(&mut th_sub, &mut dv_sub)?;
+        let nom = nominal(&truth, &th, &dv, dt);
+        if !have_qc0 {
+            model.gqgt(&nom, &q_diag, &mut g, &mut qc0);
+            have_qc0 = true;
+        }
+        model.f_matrix(&nom, &mut f)?;
+        // Φ_i Φ with Φ_i = I + A + A²/2, A = FΔt: Φ += A (Φ + ½ A Φ)
+        nz.clear();
+        for c in 0..n {
+            for r in 0..n {
+                let a = f[(r, c)];
+                if a != 0.0 {
+                    nz.push((r, c, a * dt));
+                }
+            }
+        }
+        sparse_mul(&nz, phi.as_slice(), &mut y, n);
+        for (zi, (pi, yi)) in z.iter_mut().zip(phi.as_slice().iter().zip(&y)) {
+            *zi = pi + 0.5 * yi;
+        }
+        sparse_mul(&nz, &z, &mut y, n);
+        for (pi, yi) in phi.as_mut_slice().iter_mut().zip(&y) {
+            *pi += yi;
+        }
+        truth = gen.truth()?;
+        in_block += 1;
+        if in_block == opts.skip {
+            let tau = in_block as f64 * dt;
+            // Qc at the block end: the end state with this interval's sensor means
+            let nom1 = nominal(&truth, &th, &dv, dt);
+            model.gqgt(&nom1, &q_diag, &mut g, &mut qc1);
+            let q = 0.5 * tau * (&phi * &qc0 * phi.transpose() + &qc1);
+            p = &phi * &p * phi.transpose() + q;
+            p = 0.5 * (&p + p.transpose());
+            std::mem::swap(&mut qc0, &mut qc1);
+            phi.fill_with_identity();
+            in_block = 0;
+        }
+        if (step + 1) % opts.output_every == 0 {
+            push(&mut hist, truth.t - t0, &p);
+        }
+    }
+    Ok(hist)
+}
+
+/// Convenience: the layout, error model, noise and initial covariance of `spec` (nav block
+/// of `p0_nav` (9×9) if given, else zero), then [`propagate`].
+pub fn analyze(traj: &Trajectory, spec: &ImuSpec, p0: Option<&DMatrix<f64>>, opts: &Options) -> Result<History> {
+    let noise = ImuNoise::from_spec(spec)?;
+    let altimeter = matches!(opts.vertical, VerticalChannel::Altimeter { .. });
+    let layout = noise.layout(altimeter)?;
+    let s = traj.start();
+    let model = ErrorModel::new(layout, opts.vertical, s.lat, s.alt)?;
+    let mut p = noise.initial_covariance(model.layout());
+    if let Some(p0) = p0 {
+        check_pd("p0", p0)?;
+        let k = p0.nrows();
+        if k == model.n() {
+            p.copy_from(p0);
+        } else if k == super::state::NAV_STATES {
+            p.view_mut((0, 0), (k, k)).copy_from(p0);
+        } else {
+            return Err(Error::Shape { arg: "p0", expected: format!("shape 9×9 (navigation block) or {0}×{0} (the whole layout)", model.n()), got: format!("{k}×{k}") });
+        }
+    }
+    propagate(traj, &model, &noise.process_noise(), &p, opts)
+}
