@@ -264,3 +264,20 @@ def performance_cep_isotropic(sigma: float) -> float: ...
 def performance_horizontal_errors(lla: NDArray[np.float64], lla_true: NDArray[np.float64]) -> NDArray[np.float64]: ...
 def performance_cep_rate(t: NDArray[np.float64], cep: NDArray[np.float64], fit: str) -> tuple[float, float, float]: ...
 def performance_classify(kind: str, value: float) -> str: ...
+
+# --- covariance analysis (schuler.covariance; issue 9, error model / covariance work) ---
+from typing import Any as _CovAny
+
+def _covariance_analyze(
+    start: NDArray[np.float64],
+    segments: NDArray[np.float64],
+    oscillations: NDArray[np.float64],
+    spec: dict[str, _CovAny],
+    dt: float,
+    steps: int,
+    skip: int,
+    output_every: int,
+    altimeter_tau: float | None = None,
+    p0: NDArray[np.float64] | None = None,
+) -> dict[str, _CovAny]: ...
+# --- end covariance analysis ---
