@@ -281,3 +281,85 @@ def _covariance_analyze(
     p0: NDArray[np.float64] | None = None,
 ) -> dict[str, _CovAny]: ...
 # --- end covariance analysis ---
+
+# --- estimation: Kalman filter, RTS smoother, UD filter, measurement models (issue 9, filter part) ---
+# Matrices (n, n), (m, n), (m, m) row-major; sequences (N, n, n).
+@final
+class _KalmanFilter:
+    def __new__(
+        cls,
+        t0: float,
+        x0: NDArray[np.float64],
+        p0: NDArray[np.float64],
+        *,
+        feedback: str,
+        gate_probability: float | None,
+        history: bool,
+        form: str,
+    ) -> _KalmanFilter: ...
+    def predict(self, phi: NDArray[np.float64], q_d: NDArray[np.float64], t: float | None) -> None: ...
+    def update(self, t: float, z: NDArray[np.float64], h: NDArray[np.float64], r: NDArray[np.float64], label: str) -> dict[str, _Any]: ...
+    def update_sequential(self, t: float, z: NDArray[np.float64], h: NDArray[np.float64], r_diag: NDArray[np.float64], label: str) -> dict[str, _Any]: ...
+    def run(
+        self,
+        t: NDArray[np.float64],
+        phi_seq: NDArray[np.float64],
+        qd_seq: NDArray[np.float64],
+        meas_epoch: list[int],
+        z: NDArray[np.float64],
+        h: NDArray[np.float64],
+        r: NDArray[np.float64],
+        *,
+        sequential: bool,
+        accumulate: str,
+        labels: list[str],
+    ) -> dict[str, _Any]: ...
+    @property
+    def x(self) -> NDArray[np.float64]: ...
+    @property
+    def P(self) -> NDArray[np.float64]: ...
+    @property
+    def t(self) -> float: ...
+    @property
+    def n(self) -> int: ...
+    def nis(self) -> dict[str, _Any]: ...
+    def rejected(self) -> list[dict[str, _Any]]: ...
+    def history(self) -> dict[str, NDArray[np.float64]]: ...
+    def smooth(self) -> dict[str, NDArray[np.float64]]: ...
+
+@final
+class _UdFilter:
+    def __new__(cls, t0: float, x0: NDArray[np.float64], p0: NDArray[np.float64]) -> _UdFilter: ...
+    def predict(self, phi: NDArray[np.float64], q_d: NDArray[np.float64], t: float) -> None: ...
+    def update(self, t: float, z: NDArray[np.float64], h: NDArray[np.float64], r: NDArray[np.float64]) -> None: ...
+    @property
+    def x(self) -> NDArray[np.float64]: ...
+    @property
+    def P(self) -> NDArray[np.float64]: ...
+    @property
+    def u(self) -> NDArray[np.float64]: ...
+    @property
+    def d(self) -> NDArray[np.float64]: ...
+    @property
+    def t(self) -> float: ...
+
+def estimation_rts_smooth(
+    t: NDArray[np.float64],
+    phi: NDArray[np.float64],
+    x_prior: NDArray[np.float64],
+    p_prior: NDArray[np.float64],
+    x_post: NDArray[np.float64],
+    p_post: NDArray[np.float64],
+) -> dict[str, NDArray[np.float64]]: ...
+def estimation_chi2_quantile(probability: float, dof: int) -> float: ...
+def estimation_measurement(
+    kind: str,
+    lla: NDArray[np.float64],
+    v_n: NDArray[np.float64],
+    q_nb: NDArray[np.float64],
+    value: NDArray[np.float64],
+    sigma: NDArray[np.float64],
+    lever_arm_b: NDArray[np.float64],
+    w_ib_b: NDArray[np.float64],
+    n_states: int,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]: ...
