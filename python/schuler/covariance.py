@@ -59,14 +59,12 @@ class CovarianceResult:
 
     @cached_property
     def cep(self) -> FloatArray:
-        from schuler.evaluation.compare import cep_normal
+        from schuler.performance import cep_normal
 
-        out = np.empty(len(self.t))
-        for i, c in enumerate(self.cov[:, :2, :2]):
-            ev = np.linalg.eigvalsh(0.5 * (c + c.T))
-            s1, s2 = math.sqrt(max(ev[1], 0.0)), math.sqrt(max(ev[0], 0.0))
-            out[i] = cep_normal(s1, min(s1, s2))
-        return out
+        c = self.cov[:, :2, :2]
+        ev = np.linalg.eigvalsh(0.5 * (c + np.swapaxes(c, 1, 2)))  # ascending per row
+        s1 = np.sqrt(np.maximum(ev[:, 1], 0.0))
+        return np.asarray(cep_normal(s1, np.minimum(np.sqrt(np.maximum(ev[:, 0], 0.0)), s1)), dtype=np.float64).reshape(-1)
 
     @property
     def cep_rate(self) -> FloatArray:

@@ -313,43 +313,14 @@ class CompareResult:
 
 def cep_normal(sigma_major: float, sigma_minor: float) -> float:
     """Exact CEP (m) of a zero-mean 2-D normal distribution with principal standard deviations
-    ``sigma_major`` ≥ ``sigma_minor`` ≥ 0 (m): the radius r with P(|e| ≤ r) = 1/2.
-
-    With e = (σ₁ x, σ₂ y), x and y independent standard normal,
-    ``P(|e| ≤ r) = ∫_{|x| ≤ r/σ₁} φ(x) erf(√(r² − σ₁² x²) / (√2 σ₂)) dx``; substituting
-    ``x = (r/σ₁) sin u`` removes the square-root endpoint singularity:
-    ``P = (r/σ₁) ∫_{−π/2}^{π/2} φ(r sin u / σ₁) erf(r cos u / (√2 σ₂)) cos u du``,
-    evaluated by 96-point Gauss-Legendre and solved for P = 1/2 by bisection (to 1e-12
-    relative). Limits: σ₂ = σ₁ = σ gives ``σ √(2 ln 2)`` (:func:`schuler.performance.cep_isotropic`),
-    σ₂ = 0 gives ``σ₁ Φ⁻¹(3/4) = 0.6744897 σ₁``. The 0.5887 (σ₁ + σ₂) rule of
-    :func:`schuler.performance.cep_gaussian` is within 2.1 % of this for σ₂/σ₁ ≥ 0.2
-    (2.1 % high at 0.3) and 12.7 % low at σ₂ = 0 (5 % low at 0.1)."""
-    from scipy.special import erf  # type: ignore[import-untyped]
+    ``sigma_major`` ≥ ``sigma_minor`` ≥ 0 (m): :func:`schuler.performance.cep_normal` (which
+    also takes arrays), kept here for the callers of this module."""
+    from schuler.performance import cep_normal as _cep_normal
 
     s1, s2 = float(sigma_major), float(sigma_minor)
     if not (math.isfinite(s1) and math.isfinite(s2)) or s2 < 0 or s1 < s2:
         raise ValueError(f"need sigma_major >= sigma_minor >= 0 (finite, m), got {s1!r}, {s2!r}")
-    if s1 == 0.0:
-        return 0.0
-    u, w = np.polynomial.legendre.leggauss(96)
-    u, w = u * (math.pi / 2), w * (math.pi / 2)
-    su, cu = np.sin(u), np.cos(u)
-
-    def prob(r: float) -> float:
-        x = r * su / s1
-        arg = np.inf if s2 == 0.0 else r * cu / (math.sqrt(2.0) * s2)
-        return float((r / s1) * np.sum(w * np.exp(-0.5 * x * x) / math.sqrt(2 * math.pi) * erf(arg) * cu))
-
-    lo, hi = 0.0, 2.0 * s1 + 2.0 * s2  # P(hi) > 1/2: hi ≥ 2 σ₁ > 0.6745 σ₁ already encloses half of |σ₁ x|
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        if prob(mid) < 0.5:
-            lo = mid
-        else:
-            hi = mid
-        if hi - lo <= 1e-12 * hi:
-            break
-    return 0.5 * (lo + hi)
+    return float(_cep_normal(s1, s2))
 
 
 def _series_stats(x: FloatArray) -> SeriesStats:
