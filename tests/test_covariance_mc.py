@@ -1,0 +1,60 @@
+"""Covariance analysis against Monte Carlo (issue 9 §4, the reduced form; the full one is
+benchmarks/bench_covariance.py): 200 runs of the IMU simulator + strapdown navigator from the
+true initial state (schuler.imu.simulate, schuler.strapdown.integrate with the altimeter loop
+fed the truth height, as schuler.performance.monte_carlo runs them) give sample sigmas of the
+north and east position error and of the heading error within 15 % of
+`schuler.covariance.analyze(..., altimeter_tau=100)` at 15 and 30 min, and a horizontal NEES
+inside its 95 % chi-squared band.
+
+Why 15 %: the sample sigma of 200 normal samples has a relative standard error of
+1/sqrt(2 * 199) = 5 %, so 15 % is three of them; the model differences (1/f bias instability as
+one Gauss-Markov process) must fit inside. Errors: estimated minus true (docs/conventions.md),
+phi from q_true = exp(phi) q_est."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.stats import chi2  # type: ignore[import-untyped]
+
+from schuler import imu, strapdown
+from schuler.attitude import quat_conjugate, quat_multiply, rotvec_from_quat
+from schuler.covariance import analyze
+from schuler.performance import _truth, default_trajectories, horizontal_errors
+
+RUNS, DURATION = 200, 1800.0
+
+
+def _monte_carlo(preset: str, name: str) -> tuple[np.ndarray, np.ndarray, float, int]:
+    mt = default_trajectories()[name]
+    every = int(10 * mt.rate_hz)  # a row every 10 s
+    d = _truth(mt.trajectory, mt.rate_hz, DURATION)
+    k = slice(0, None, every)
+    pos, head = [], []
+    for seed in range(RUNS):
+        out = imu.simulate(d.theta_b, d.dv_b, d.dt, model=preset, seed=seed)
+        sol = strapdown.integrate(d.dt, out.gyro, out.accel, lat=float(d.lat[0]), lon=float(d.lon[0]), alt=float(d.alt[0]),
+                                  v_n=d.v_n[0], q_nb=d.q_nb[0], altimeter=d.alt[1:], altimeter_tau=100.0, output_every=every)  # fmt: skip
+        pos.append(horizontal_errors(sol.lat, sol.lon, sol.alt, d.lat[k], d.lon[k], d.alt[k]))
+        head.append(rotvec_from_quat(quat_multiply(d.q_nb[k], quat_conjugate(sol.q_nb)))[:, 2])
+    return np.stack(pos), np.stack(head), mt.rate_hz, every
+
+
+@pytest.mark.parametrize(("preset", "name"), [("table3.2-medium", "stationary"), ("table3.2-medium", "figure-8"), ("tactical-fog", "stationary")])
+def test_analyze_agrees_with_monte_carlo(preset: str, name: str) -> None:
+    pos, head, rate, every = _monte_carlo(preset, name)
+    res = analyze(default_trajectories()[name].trajectory, imu=preset, rate_hz=rate, duration=DURATION,
+                  output_every_s=every / rate, altimeter_tau=100.0)  # fmt: skip
+    assert np.allclose(res.t, np.arange(pos.shape[1]) * 10.0)
+    for minutes in (15, 30):
+        i = minutes * 6
+        got = {"north": pos[:, i, 0].std(), "east": pos[:, i, 1].std(), "heading": head[:, i].std()}
+        want = {"north": res.sigma_pos_ned[i, 0], "east": res.sigma_pos_ned[i, 1], "heading": res.sigma_att[i, 2]}
+        for key in got:
+            assert got[key] == pytest.approx(want[key], rel=0.15), (minutes, key, got[key] / want[key])
+        # horizontal NEES summed over the runs is chi-squared with 2 * RUNS degrees of freedom
+        p_h = res.cov[i, :2, :2]
+        e = pos[:, i, :]
+        nees = float(np.einsum("ri,ij,rj->", e, np.linalg.inv(p_h), e))
+        lo, hi = chi2.ppf([0.025, 0.975], 2 * RUNS)
+        assert lo <= nees <= hi, (minutes, nees / RUNS, lo / RUNS, hi / RUNS)
