@@ -281,11 +281,11 @@ def run_filter(
     """
     x = _vec("x0", x0)
     n = x.shape[0]
-    phi = _c(as_array("phi_seq", phi_seq, (n, n)))
+    phi = _c(as_array("phi_seq", phi_seq, (n, n), finite=False))  # the core checks NaN/inf (vectorised)
     if phi.ndim != 3:
         raise ValueError(f"`phi_seq` must have shape (N, {n}, {n}), got {phi.shape}")
     big_n = phi.shape[0]
-    qd = _c(as_array("qd_seq", qd_seq, (n, n)))
+    qd = _c(as_array("qd_seq", qd_seq, (n, n), finite=False))
     if qd.ndim == 2:
         qd = qd[None]
     if qd.ndim != 3 or qd.shape[0] not in (1, big_n):
@@ -301,12 +301,12 @@ def run_filter(
     if np.any(epochs < 0):
         raise ValueError("`meas_epoch` must be non-negative")
     if k:
-        zz = _c(as_array("z", z))
+        zz = _c(as_array("z", z, finite=False))
         if zz.ndim != 2 or zz.shape[0] != k:
             raise ValueError(f"`z` must have shape ({k}, m), got {zz.shape}")
         m = zz.shape[1]
-        hh = _c(as_array("H", H, (m, n)))
-        rr = _c(as_array("R", R, (m, m)))
+        hh = _c(as_array("H", H, (m, n), finite=False))
+        rr = _c(as_array("R", R, (m, m), finite=False))
         if hh.shape != (k, m, n) or rr.shape != (k, m, m):
             raise ValueError(f"`H` must have shape ({k}, {m}, {n}) and `R` ({k}, {m}, {m}), got {hh.shape} and {rr.shape}")
     else:

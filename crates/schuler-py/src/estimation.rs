@@ -341,6 +341,9 @@ fn three(arg: &str, a: &[f64]) -> PyResult<[f64; 3]> {
     a.try_into().map_err(|_| PyValueError::new_err(format!("`{arg}` must have shape (3,), got ({},)", a.len())))
 }
 
+/// `(z, H, R)` as NumPy arrays.
+type Zhr<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
+
 /// Measurement model `kind` at the estimated state (`lla` (3,) rad, rad, m; `v_n` (3,); `q_nb`
 /// (4,) scalar first); `value` the measurement (position lla (3,), velocity (3,), attitude
 /// c_nb (9,) row-major, heading (1,), height (1,), zupt (0,)); returns (z, H, R).
@@ -358,7 +361,7 @@ fn estimation_measurement<'py>(
     lever_arm_b: PyReadonlyArray1<'_, f64>,
     w_ib_b: PyReadonlyArray1<'_, f64>,
     n_states: usize,
-) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+) -> PyResult<Zhr<'py>> {
     let lla = three("lla", slice1("lla", &lla)?)?;
     let q = slice1("q_nb", &q_nb)?;
     if q.len() != 4 {

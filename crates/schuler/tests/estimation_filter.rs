@@ -1,6 +1,7 @@
 //! Tests of the estimation filter core: Kalman (Joseph, sequential, gating, feedback, clock,
 //! refusals), RTS smoother, batch run, UD filter, measurement models. Each test compares with a
 //! closed form or an independent computation with its own tolerance.
+#![allow(clippy::excessive_precision, clippy::needless_range_loop)] // mpmath digits; index loops mirror the equations
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use rand::SeedableRng;
@@ -618,4 +619,79 @@ fn position_fix_estimates_the_error_with_the_right_sign() {
     for i in 0..3 {
         assert!((f.x()[i] - x_err[i]).abs() < 1e-4, "{}", f.x());
     }
+}
+
+// ---------------------------------------------------------------- kernel timing (not a test)
+
+/// Times `P ← Φ P Φᵀ + Q` for the 21-state INS-like Φ of `benchmarks/bench_filter.py` (its
+/// sparsity, arbitrary values): the filter's sparse kernel, nalgebra dense `DMatrix`, and
+/// nalgebra `SMatrix<f64, 21, 21>`. Run:
+/// `cargo test -p schuler --release --test estimation_filter -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn time_covariance_kernels() {
+    use nalgebra::SMatrix;
+    use schuler::estimation::kalman::{propagate_covariance, Scratch};
+    use std::time::Instant;
+    let n = 21;
+    let mut f = DMatrix::<f64>::zeros(n, n);
+    let blocks: [(usize, usize); 9] = [(0, 3), (3, 0), (3, 6), (3, 12), (3, 18), (6, 6), (6, 9), (6, 15), (9, 9)];
+    for (k, &(r, c)) in blocks.iter().enumerate() {
+        for i in 0..3 {
+            for j in 0..3 {
+                let diag_only = matches!((r, c), (0, 3) | (3, 0) | (9, 9));
+                if !diag_only || i == j {
+                    f[(r + i, c + j)] = 0.1 + 0.01 * (k * 9 + i * 3 + j) as f64;
+                }
+            }
+        }
+    }
+    for i in 12..15 {
+        f[(i, i)] = -1e-4;
+    }
+    let fd = &f * 0.01;
+    let phi = DMatrix::identity(n, n) + &fd + &fd * &fd * 0.5;
+    let nnz = phi.iter().filter(|&&v| v != 0.0).count();
+    let q = DMatrix::from_diagonal_element(n, n, 1e-8);
+    let a = DMatrix::from_fn(n, n, |i, j| ((i * 3 + j) as f64).sin());
+    let p0 = &a * a.transpose() + DMatrix::identity(n, n);
+    let reps = 200_000;
+    let (phi_rm, q_rm) = (to_row_major(&phi), to_row_major(&q));
+    let dense_phi: Vec<f64> = phi_rm.iter().map(|&v| if v == 0.0 { 1e-300 } else { v }).collect();
+    let mut s = Scratch::new(n);
+    // one step of each against the plain product
+    let want = &phi * &p0 * phi.transpose() + &q;
+    for ph in [&phi_rm, &dense_phi] {
+        let mut p = p0.clone();
+        propagate_covariance(&mut p, ph, &q_rm, &mut s);
+        assert!(rel(&p, &want) < 1e-13);
+    }
+    // the P is reset every 100 steps (Φ's growth would overflow over 200 000)
+    let time = |ph: &Vec<f64>, s: &mut Scratch| {
+        let mut p = p0.clone();
+        let t0 = Instant::now();
+        for k in 0..reps {
+            if k % 100 == 0 {
+                p.copy_from(&p0);
+            }
+            propagate_covariance(&mut p, ph, &q_rm, s);
+        }
+        t0.elapsed().as_secs_f64() / reps as f64
+    };
+    let sparse = time(&phi_rm, &mut s);
+    let dense = time(&dense_phi, &mut s);
+    let sphi = SMatrix::<f64, 21, 21>::from_column_slice(phi.as_slice());
+    let sq = SMatrix::<f64, 21, 21>::from_column_slice(q.as_slice());
+    let sp0 = SMatrix::<f64, 21, 21>::from_column_slice(p0.as_slice());
+    let mut sp = sp0;
+    let t0 = Instant::now();
+    for k in 0..reps {
+        if k % 100 == 0 {
+            sp = sp0;
+        }
+        sp = sphi * sp * sphi.transpose() + sq;
+    }
+    let fixed = t0.elapsed().as_secs_f64() / reps as f64;
+    assert!(sp.iter().all(|v| v.is_finite()));
+    println!("Phi non-zeros {nnz}/441; per predict: sparse kernel {:.2} us, dense DMatrix {:.2} us, SMatrix<21,21> {:.2} us", sparse * 1e6, dense * 1e6, fixed * 1e6);
 }

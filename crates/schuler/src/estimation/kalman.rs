@@ -138,6 +138,8 @@ pub struct KalmanFilter {
     history: Vec<Epoch>,
     updates: usize,
     scratch: Scratch,
+    /// Φ x buffer (no allocation per prediction).
+    y: DVector<f64>,
 }
 
 /// Relative asymmetry accepted in `P0` and `R` (`|a_ij − a_ji| ≤ tol · √(a_ii a_jj)`), then
@@ -228,6 +230,7 @@ impl KalmanFilter {
             history: Vec::new(),
             updates: 0,
             scratch: Scratch::new(n),
+            y: DVector::zeros(n),
         };
         if opts.history {
             f.history.push(Epoch::initial(t0, &f.x, &f.p));
@@ -307,12 +310,11 @@ impl KalmanFilter {
     pub(crate) fn predict_unchecked(&mut self, t: f64, phi: &[f64], q_d: &[f64]) {
         let n = self.n();
         if self.x.iter().any(|&v| v != 0.0) {
-            let mut y = DVector::zeros(n);
             for i in 0..n {
                 let row = &phi[i * n..(i + 1) * n];
-                y[i] = row.iter().zip(self.x.iter()).map(|(a, b)| a * b).sum();
+                self.y[i] = row.iter().zip(self.x.iter()).map(|(a, b)| a * b).sum();
             }
-            self.x = y;
+            std::mem::swap(&mut self.x, &mut self.y);
         }
         propagate_covariance(&mut self.p, phi, q_d, &mut self.scratch);
         self.t = t;
@@ -341,7 +343,7 @@ impl KalmanFilter {
     }
 
     /// Innovation, its covariance's Cholesky factor, and the NIS (no change to the filter).
-    fn innovation(&self, z: &DVector<f64>, h: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<(DVector<f64>, DMatrix<f64>, Cholesky<f64, Dyn>, f64)> {
+    fn innovation(&self, z: &DVector<f64>, h: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<Innovation> {
         let nu = z - h * &self.x;
         let ph_t = &self.p * h.transpose();
         let mut s = h * &ph_t + r;
@@ -425,7 +427,7 @@ impl KalmanFilter {
             let hj = h.row(j);
             b.gemv(1.0, &p, &hj.transpose(), 0.0); // b = P hᵀ
             let s = hj.dot(&b.transpose()) + r_diag[j];
-            if !(s > 0.0) {
+            if s.is_nan() || s <= 0.0 {
                 return Err(Error::OutOfRange { arg: "r_diag", message: format!("the innovation variance h P hᵀ + r of element {j} is not positive ({s})") });
             }
             let nu = z[j] - (hj * &x)[0];
@@ -473,6 +475,9 @@ impl KalmanFilter {
         UpdateOutcome { accepted: true, nis, threshold, correction }
     }
 }
+
+/// Innovation `ν`, `P Hᵀ`, the Cholesky factor of `S` and the NIS.
+type Innovation = (DVector<f64>, DMatrix<f64>, Cholesky<f64, Dyn>, f64);
 
 /// Refuses a row-major `n·n` slice of the wrong length or with NaN/inf.
 pub(crate) fn check_flat(arg: &'static str, a: &[f64], n: usize) -> Result<()> {

@@ -144,6 +144,7 @@ impl UdFilter {
         Ok(())
     }
 
+    #[allow(clippy::needless_range_loop)] // the recursion reads as in Bierman's text
     /// Bierman's update with one scalar `z = h x + v`, `v ~ N(0, r)`, r > 0 (no checks).
     fn scalar(&mut self, z: f64, h: &[f64], r: f64) {
         let n = self.n();

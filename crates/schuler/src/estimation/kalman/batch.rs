@@ -88,6 +88,10 @@ fn check_record(f: &KalmanFilter, rec: &Record) -> Result<()> {
             return Err(Error::OutOfRange { arg: "meas_epoch", message: format!("must be non-decreasing in [0, {big_n}], got {} at index {j}", m.epoch) });
         }
         last = m.epoch;
+        // refused up front, so a bad measurement cannot stop the run half-way
+        check_finite("z", m.z)?;
+        check_finite("h", m.h)?;
+        check_finite("r", m.r)?;
         let dim = m.z.len();
         if m.h.len() != dim * n || m.r.len() != dim * dim {
             return Err(Error::Shape { arg: "h, r", expected: format!("({dim}, {n}) and ({dim}, {dim}) for measurement {j}"), got: format!("{} and {} values", m.h.len(), m.r.len()) });

@@ -85,6 +85,7 @@ pub fn gamma_p(a: f64, y: f64) -> f64 {
 
 /// Standard normal quantile (Acklam's rational approximation, |relative error| < 1.2e-9; only
 /// the Newton start needs it).
+#[allow(clippy::excessive_precision)] // Acklam's published coefficients
 pub fn normal_quantile(p: f64) -> f64 {
     const A: [f64; 6] = [-3.969683028665376e1, 2.209460984245205e2, -2.759285104469687e2, 1.383577518672690e2, -3.066479806614716e1, 2.506628277459239];
     const B: [f64; 5] = [-5.447609879822406e1, 1.615858368580409e2, -1.556989798598866e2, 6.680131188771972e1, -1.328068155288572e1];
@@ -117,7 +118,7 @@ pub fn chi2_quantile(p: f64, dof: usize) -> Result<f64> {
     let z = normal_quantile(p);
     let w = 2.0 / (9.0 * k);
     let mut x = k * (1.0 - w + z * w.sqrt()).powi(3);
-    if !(x > 0.0) || !x.is_finite() {
+    if x.is_nan() || x <= 0.0 || !x.is_finite() {
         x = 1e-3 * k;
     }
     let ln_norm = a * 2f64.ln() + ln_gamma(a);

@@ -2,18 +2,25 @@
 //! with Φ read as a row-major slice (the layout NumPy hands over, no transposing copy).
 //!
 //! An INS transition matrix `Φ ≈ I + F Δt` is mostly zeros (the 21-state model of
-//! `benchmarks/bench_filter.py` has ~100 non-zeros of 441). When fewer than half the entries of
-//! Φ are non-zero the products run over the non-zero list (`Σ nnz · n` multiply-adds instead of
-//! `n³`); otherwise they are dense nalgebra products. Both give the same numbers up to
-//! summation order (tested), and skipping exact zeros is exact for any Φ.
+//! `benchmarks/bench_filter.py` has 72–123 non-zeros of 441). When fewer than half the entries
+//! of Φ are non-zero the products run over the non-zero list (`Σ nnz · n` multiply-adds for
+//! `Φ P`, half that for `(Φ P) Φᵀ`, which is symmetric, instead of `2 n³`); otherwise they are
+//! dense nalgebra products. Both give the same numbers up to summation order (tested), and
+//! skipping exact zeros is exact for any Φ. Measured per 21-state prediction
+//! (`time_covariance_kernels` in `tests/estimation_filter.rs`): sparse 1.8–2.1 µs, dense
+//! `DMatrix` 3.1 µs, `SMatrix<f64, 21, 21>` 2.8 µs, so no const-generic path was added.
 
 use nalgebra::DMatrix;
 
 /// Reused buffers of one filter (no allocation per epoch).
 #[derive(Debug, Clone)]
 pub struct Scratch {
-    /// Non-zeros of Φ: (row, column, value).
+    /// Non-zeros of Φ: (row, column, value), grouped by row.
     nz: Vec<(usize, usize, f64)>,
+    /// Flat row-major positions of the zeros of the last pattern.
+    zeros: Vec<u32>,
+    /// Dimension the pattern is for (0: none yet).
+    pattern_n: usize,
     m: DMatrix<f64>,
     mt: DMatrix<f64>,
     phi: DMatrix<f64>,
@@ -21,82 +28,215 @@ pub struct Scratch {
 
 impl Scratch {
     pub fn new(n: usize) -> Scratch {
-        Scratch { nz: Vec::with_capacity(n * n), m: DMatrix::zeros(n, n), mt: DMatrix::zeros(n, n), phi: DMatrix::zeros(n, n) }
+        Scratch { nz: Vec::with_capacity(n * n), zeros: Vec::with_capacity(n * n), pattern_n: 0, m: DMatrix::zeros(n, n), mt: DMatrix::zeros(n, n), phi: DMatrix::zeros(n, n) }
     }
 
     /// Collects the non-zeros of row-major `phi`; true when sparse enough for the list path.
+    /// The pattern of the previous Φ is reused when every entry that was zero still is (one
+    /// read per zero, one value copy per non-zero; an entry that became zero stays listed
+    /// with value 0, which is exact, until a quarter of the list is zero); otherwise the
+    /// pattern is rebuilt (branch-free: every
+    /// entry is written, the count advances only on a non-zero).
+    #[inline(always)]
     fn sparse(&mut self, phi: &[f64], n: usize) -> bool {
-        self.nz.clear();
-        for i in 0..n {
-            for k in 0..n {
-                let a = phi[i * n + k];
-                if a != 0.0 {
-                    self.nz.push((i, k, a));
-                }
+        if self.pattern_n == n && self.zeros.iter().all(|&z| phi[z as usize] == 0.0) {
+            let mut c = 0;
+            for e in self.nz.iter_mut() {
+                e.2 = phi[e.0 * n + e.1];
+                c += (e.2 != 0.0) as usize;
+            }
+            // keep the pattern unless a quarter of it has become zero
+            if 4 * c >= 3 * self.nz.len() {
+                return 2 * self.nz.len() < n * n;
             }
         }
-        2 * self.nz.len() < n * n
+        self.nz.resize(n * n, (0, 0, 0.0));
+        self.zeros.resize(n * n, 0);
+        let (mut c, mut z) = (0, 0);
+        for i in 0..n {
+            for (k, &a) in phi[i * n..(i + 1) * n].iter().enumerate() {
+                self.nz[c] = (i, k, a);
+                self.zeros[z] = (i * n + k) as u32;
+                let nonzero = (a != 0.0) as usize;
+                c += nonzero;
+                z += 1 - nonzero;
+            }
+        }
+        self.nz.truncate(c);
+        self.zeros.truncate(z);
+        self.pattern_n = n;
+        2 * c < n * n
     }
 }
 
-/// `p ← Φ p Φᵀ + q` (q row-major, symmetric; `p` symmetric on entry and exit).
+/// `dst[:, i] = Σ_k Φ_ik · src[:, k]` over the non-zeros (grouped by row i, as collected):
+/// column by column in blocks of 8 rows held in registers, so each multiply-add loads one
+/// value and nothing is stored until the block is done (twice as fast as column axpys).
+#[inline(always)]
+fn combine_columns(nz: &[(usize, usize, f64)], src: &[f64], dst: &mut [f64], n: usize) {
+    dst.fill(0.0);
+    let mut start = 0;
+    while start < nz.len() {
+        let i = nz[start].0;
+        let mut end = start + 1;
+        while end < nz.len() && nz[end].0 == i {
+            end += 1;
+        }
+        let row = &nz[start..end];
+        let out = &mut dst[i * n..(i + 1) * n];
+        let mut base = 0;
+        while base + 8 <= n {
+            let mut acc = [0.0f64; 8];
+            for &(_, k, a) in row {
+                let s: &[f64; 8] = src[k * n + base..k * n + base + 8].try_into().expect("8 values");
+                for t in 0..8 {
+                    acc[t] += a * s[t];
+                }
+            }
+            out[base..base + 8].copy_from_slice(&acc);
+            base += 8;
+        }
+        if base < n {
+            let w = n - base;
+            let mut acc = [0.0f64; 8];
+            for &(_, k, a) in row {
+                for (t, s) in src[k * n + base..k * n + n].iter().enumerate() {
+                    acc[t] += a * s;
+                }
+            }
+            out[base..].copy_from_slice(&acc[..w]);
+        }
+        start = end;
+    }
+}
+
+/// [`combine_columns`] for a symmetric result: column i only in rows `0..=i` (rounded up to
+/// the block), the rest filled by [`mirror_upper`]. Half the multiply-adds.
+#[inline(always)]
+fn combine_columns_upper(nz: &[(usize, usize, f64)], src: &[f64], dst: &mut [f64], n: usize) {
+    dst.fill(0.0);
+    let mut start = 0;
+    while start < nz.len() {
+        let i = nz[start].0;
+        let mut end = start + 1;
+        while end < nz.len() && nz[end].0 == i {
+            end += 1;
+        }
+        let row = &nz[start..end];
+        let out = &mut dst[i * n..(i + 1) * n];
+        let rows = i + 1;
+        let mut base = 0;
+        while base < rows && base + 8 <= n {
+            let mut acc = [0.0f64; 8];
+            for &(_, k, a) in row {
+                let s: &[f64; 8] = src[k * n + base..k * n + base + 8].try_into().expect("8 values");
+                for t in 0..8 {
+                    acc[t] += a * s[t];
+                }
+            }
+            out[base..base + 8].copy_from_slice(&acc);
+            base += 8;
+        }
+        if base < rows {
+            let w = n - base;
+            let mut acc = [0.0f64; 8];
+            for &(_, k, a) in row {
+                for (t, s) in src[k * n + base..k * n + n].iter().enumerate() {
+                    acc[t] += a * s;
+                }
+            }
+            out[base..].copy_from_slice(&acc[..w]);
+        }
+        start = end;
+    }
+}
+
+/// `p ← Φ p Φᵀ + q` (q row-major, symmetric; `p` symmetric on entry and exit). Runs in the
+/// AVX encoding when the CPU has it (no FMA: bit-identical to the SSE2 path).
 pub fn propagate_covariance(p: &mut DMatrix<f64>, phi: &[f64], q: &[f64], s: &mut Scratch) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx") {
+        // SAFETY: the CPU reported AVX
+        return unsafe { propagate_avx(p, phi, q, s) };
+    }
+    propagate_body(p, phi, q, s)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn propagate_avx(p: &mut DMatrix<f64>, phi: &[f64], q: &[f64], s: &mut Scratch) {
+    propagate_body(p, phi, q, s)
+}
+
+#[inline(always)]
+fn propagate_body(p: &mut DMatrix<f64>, phi: &[f64], q: &[f64], s: &mut Scratch) {
     let n = p.nrows();
     if s.sparse(phi, n) {
         // Mt = (Φ P)ᵀ: column i of Mt is row i of Φ P = Σ_k Φ_ik P[k, :] = Σ_k Φ_ik P[:, k] (P symmetric)
-        s.mt.fill(0.0);
-        for &(i, k, a) in &s.nz {
-            let (src, dst) = (k * n, i * n);
-            let (ps, ms) = (p.as_slice(), s.mt.as_mut_slice());
-            for r in 0..n {
-                ms[dst + r] += a * ps[src + r];
-            }
-        }
+        combine_columns(&s.nz, p.as_slice(), s.mt.as_mut_slice(), n);
         s.mt.transpose_to(&mut s.m);
         // R = M Φᵀ is symmetric, so column i of R = row i of R = Σ_k Φ_ik M[:, k]
-        p.fill(0.0);
-        for &(i, k, a) in &s.nz {
-            let (src, dst) = (k * n, i * n);
-            let (ms, ps) = (s.m.as_slice(), p.as_mut_slice());
-            for r in 0..n {
-                ps[dst + r] += a * ms[src + r];
+        // only the upper triangle (rows ≤ column), the lower one mirrored with q added
+        combine_columns_upper(&s.nz, s.m.as_slice(), p.as_mut_slice(), n);
+        let ps = p.as_mut_slice();
+        for j in 0..n {
+            for i in 0..j {
+                let (a, b) = (j * n + i, i * n + j); // (i, j) and (j, i) column-major
+                let v = ps[a] + 0.5 * (q[a] + q[b]);
+                ps[a] = v;
+                ps[b] = v;
             }
+            ps[j * n + j] += q[j * n + j];
         }
     } else {
         // column-major Φ from row-major data: the transpose of the slice read column-major
         s.phi.copy_from_slice(phi);
         s.phi.transpose_mut();
         s.phi.mul_to(p, &mut s.m);
-        s.m.mul_to(&s.phi.transpose(), p);
-    }
-    for j in 0..n {
-        for i in 0..j {
-            let v = 0.5 * (p[(i, j)] + p[(j, i)]) + 0.5 * (q[i * n + j] + q[j * n + i]);
-            p[(i, j)] = v;
-            p[(j, i)] = v;
+        s.phi.transpose_mut();
+        s.m.mul_to(&s.phi, p);
+        // symmetrize and add q (row-major; its transpose read column-major, hence the average)
+        let ps = p.as_mut_slice();
+        for j in 0..n {
+            for i in 0..j {
+                let (a, b) = (j * n + i, i * n + j);
+                let v = 0.5 * (ps[a] + ps[b]) + 0.5 * (q[a] + q[b]);
+                ps[a] = v;
+                ps[b] = v;
+            }
+            ps[j * n + j] += q[j * n + j];
         }
-        p[(j, j)] += q[j * n + j];
     }
 }
 
-/// `acc_t ← (Φ acc)ᵀ` where `acc_t` holds `accᵀ` (column i = row i of acc).
+/// `acc_t ← (Φ acc)ᵀ` where `acc_t` holds `accᵀ` (column i = row i of acc); AVX when present.
 pub fn accumulate_transition(acc_t: &mut DMatrix<f64>, phi: &[f64], s: &mut Scratch) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx") {
+        // SAFETY: the CPU reported AVX
+        return unsafe { accumulate_avx(acc_t, phi, s) };
+    }
+    accumulate_body(acc_t, phi, s)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn accumulate_avx(acc_t: &mut DMatrix<f64>, phi: &[f64], s: &mut Scratch) {
+    accumulate_body(acc_t, phi, s)
+}
+
+#[inline(always)]
+fn accumulate_body(acc_t: &mut DMatrix<f64>, phi: &[f64], s: &mut Scratch) {
     let n = acc_t.nrows();
     if s.sparse(phi, n) {
-        s.mt.fill(0.0);
-        for &(i, k, a) in &s.nz {
-            let (src, dst) = (k * n, i * n);
-            let (xs, ms) = (acc_t.as_slice(), s.mt.as_mut_slice());
-            for r in 0..n {
-                ms[dst + r] += a * xs[src + r];
-            }
-        }
+        combine_columns(&s.nz, acc_t.as_slice(), s.mt.as_mut_slice(), n);
         std::mem::swap(acc_t, &mut s.mt);
     } else {
         s.phi.copy_from_slice(phi);
         s.phi.transpose_mut();
         // (Φ A)ᵀ = Aᵀ Φᵀ
-        acc_t.mul_to(&s.phi.transpose(), &mut s.mt);
+        s.phi.transpose_mut();
+        acc_t.mul_to(&s.phi, &mut s.mt);
         std::mem::swap(acc_t, &mut s.mt);
     }
 }
