@@ -294,3 +294,59 @@ def test_bad_input_refused_with_messages() -> None:
         est.position_measurement(nav, (0.7, 0.2, 0.0), [1.0, -1.0, 1.0], n_states=9)
     with pytest.raises(ValueError, match="`n_states`"):
         est.zupt_measurement(nav, [1.0] * 3, n_states=6)
+
+
+def test_smoother_beats_filter_and_is_consistent_monte_carlo() -> None:
+    """100 runs of a 1-D constant-velocity model through the streaming filter with history: the
+    smoother's RMS error is below the filter's, and both normalized errors average ~ the state
+    dimension (NEES grand means inside the 99.9 % chi-square band of the filter's total)."""
+    rng = np.random.default_rng(8)
+    runs, big_n = 100, 40
+    phi, q = cv(1, 1.0, 0.05)
+    lq = np.linalg.cholesky(q)
+    p0 = np.diag([4.0, 1.0])
+    se_f = se_s = nees_f = nees_s = 0.0
+    for _ in range(runs):
+        x = np.linalg.cholesky(p0) @ rng.standard_normal(2)
+        kf = est.KalmanFilter(np.zeros(2), p0, history=True)
+        truth, filt = [x], []
+        kf.update([x[0] + rng.standard_normal()], [[1.0, 0.0]], [[1.0]])
+        filt.append((kf.x, kf.P))
+        for k in range(1, big_n + 1):
+            x = phi @ x + lq @ rng.standard_normal(2)
+            truth.append(x)
+            kf.predict(phi, q, t=float(k))
+            kf.update([x[0] + rng.standard_normal()], [[1.0, 0.0]], [[1.0]])
+            filt.append((kf.x, kf.P))
+        sm = kf.smooth()
+        for k, xt in enumerate(truth):
+            ef, es = filt[k][0] - xt, sm.x[k] - xt
+            se_f += ef @ ef
+            se_s += es @ es
+            nees_f += ef @ np.linalg.solve(filt[k][1], ef)
+            nees_s += es @ np.linalg.solve(sm.p[k], es)
+    total = runs * (big_n + 1)
+    assert np.sqrt(se_s / total) < 0.9 * np.sqrt(se_f / total)
+    lo, hi = chi2.ppf(0.0005, 2 * total) / total, chi2.ppf(0.9995, 2 * total) / total
+    assert lo <= nees_f / total <= hi
+    assert abs(nees_s / total - 2.0) < 0.2
+
+
+def test_measurement_model_feeds_update_unchanged() -> None:
+    """A position fix of the truth, evaluated at an estimate 3 m north, 2 m west and 1 m high,
+    is estimated as that error: the residual's sign is the error state's."""
+    nav, _ = _nav()
+    from schuler.earth import radii
+
+    rm, rt = radii(nav["lat"])
+    est_nav = dict(nav, lat=nav["lat"] + 3.0 / (rm + nav["alt"]), lon=nav["lon"] - 2.0 / ((rt + nav["alt"]) * np.cos(nav["lat"])), alt=nav["alt"] + 1.0)
+    kf = est.KalmanFilter(np.zeros(9), 100 * np.eye(9))
+    kf.update(*est.position_measurement(est_nav, (nav["lat"], nav["lon"], nav["alt"]), [0.01] * 3, n_states=9))
+    np.testing.assert_allclose(kf.x[:3], [3.0, -2.0, -1.0], atol=1e-3)
+
+
+def test_run_filter_refuses_nan_measurement_before_running() -> None:
+    z = np.zeros((2, 1))
+    z[1, 0] = np.nan
+    with pytest.raises(ValueError, match="`z` must be finite"):
+        est.run_filter(np.repeat(np.eye(2)[None], 3, 0), np.eye(2), x0=np.zeros(2), P0=np.eye(2), dt=1.0, meas_epoch=[1, 2], z=z, H=np.zeros((2, 1, 2)), R=np.ones((2, 1, 1)))
