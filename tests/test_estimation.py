@@ -350,3 +350,21 @@ def test_run_filter_refuses_nan_measurement_before_running() -> None:
     z[1, 0] = np.nan
     with pytest.raises(ValueError, match="`z` must be finite"):
         est.run_filter(np.repeat(np.eye(2)[None], 3, 0), np.eye(2), x0=np.zeros(2), P0=np.eye(2), dt=1.0, meas_epoch=[1, 2], z=z, H=np.zeros((2, 1, 2)), R=np.ones((2, 1, 1)))
+
+
+def test_run_filter_closed_loop_corrections_sum_to_open_loop() -> None:
+    rng = np.random.default_rng(9)
+    _, q, phi_seq, epochs, z, h, r = _record(rng)
+    kw = dict(x0=np.zeros(6), P0=10 * np.eye(6), dt=0.02, meas_epoch=epochs, z=z, H=h, R=r)
+    op = est.run_filter(phi_seq, q, **kw)  # type: ignore[arg-type]
+    cl = est.run_filter(phi_seq, q, feedback="closed", **kw)  # type: ignore[arg-type]
+    s = np.zeros(6)
+    last = 0
+    for j, ep in enumerate(cl.epoch):
+        for k in range(last, ep):
+            s = phi_seq[k] @ s
+        last = ep
+        s = s + cl.corrections[j]
+        np.testing.assert_allclose(s, op.x_post[j], rtol=0, atol=1e-12)
+    assert np.all(cl.x == 0)
+    np.testing.assert_allclose(cl.P, op.P, rtol=0, atol=1e-14)

@@ -278,6 +278,11 @@ def run_filter(
     ``accumulate="simpson"`` multiplies the transitions between measurement epochs and predicts
     P once per measurement epoch, Simpson's rule for Q (``docs/kalman.md``: faster, P approximate);
     ``"none"`` is exact and gives the streaming filter's numbers.
+
+    The residuals ``z`` of a record are those of the navigation solution without feedback (it
+    exists before the run). With ``feedback="closed"`` each is taken relative to the corrected
+    navigator, ``z - H s`` with ``s`` the propagated sum of the corrections returned so far, so
+    ``corrections[j]`` is what a closed-loop navigator would have been given at ``epoch[j]``.
     """
     x = _vec("x0", x0)
     n = x.shape[0]

@@ -365,6 +365,40 @@ fn batch_run_equals_streaming() {
     }
 }
 
+/// Closed-loop batch: the record's residuals are those of the uncorrected navigation; the
+/// corrections it returns, propagated and summed, equal the open-loop batch's estimate.
+#[test]
+fn batch_closed_loop_corrections_sum_to_the_open_loop_estimate() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(9);
+    let (phi, q) = cv_model(1, 0.1, 0.2);
+    let big_n = 60;
+    let t: Vec<f64> = (1..=big_n).map(|k| k as f64 * 0.1).collect();
+    let phi_seq: Vec<f64> = (0..big_n).flat_map(|_| rm(&phi)).collect();
+    let (h, r) = (vec![1.0, 0.0], vec![0.5]);
+    let zs: Vec<[f64; 1]> = (0..big_n / 5).map(|_| [randn(&mut rng) + 2.0]).collect();
+    let meas: Vec<MeasurementRecord> = zs.iter().enumerate().map(|(j, z)| MeasurementRecord { epoch: 5 * (j + 1), z, h: &h, r: &r, label: "p" }).collect();
+    for acc in [Accumulation::None, Accumulation::Simpson] {
+        let rec = Record { t: &t, phi: &phi_seq, q_d: &rm(&q), measurements: meas.clone(), sequential: false, accumulation: acc };
+        let mut open = KalmanFilter::new(0.0, DVector::zeros(2), DMatrix::identity(2, 2), opts()).unwrap();
+        let mut closed = KalmanFilter::new(0.0, DVector::zeros(2), DMatrix::identity(2, 2), Options { feedback: Feedback::Closed, ..opts() }).unwrap();
+        let o = run(&mut open, &rec).unwrap();
+        let c = run(&mut closed, &rec).unwrap();
+        let mut s = DVector::zeros(2);
+        let mut last = 0;
+        for (j, &ep) in c.epoch.iter().enumerate() {
+            for _ in last..ep {
+                s = &phi * s;
+            }
+            last = ep;
+            s += DVector::from_column_slice(&c.corrections[2 * j..2 * j + 2]);
+            let xo = DVector::from_column_slice(&o.x_post[2 * j..2 * j + 2]);
+            assert!((&s - &xo).amax() < 1e-12 * xo.amax().max(1.0), "{acc:?} epoch {ep}");
+        }
+        assert_eq!(closed.x().amax(), 0.0);
+        assert!(rel(closed.p(), open.p()) < 1e-14);
+    }
+}
+
 // ---------------------------------------------------------------- consistency (Monte Carlo)
 
 /// 2-D constant-velocity model with known truth, 100 Monte Carlo runs: the run-averaged NEES

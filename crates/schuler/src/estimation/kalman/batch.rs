@@ -16,7 +16,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::KalmanFilter;
+use super::{Feedback, KalmanFilter};
 use crate::error::{check_finite, Error, Result};
 
 /// How predictions between measurement epochs are done.
@@ -100,7 +100,27 @@ fn check_record(f: &KalmanFilter, rec: &Record) -> Result<()> {
     Ok(())
 }
 
-/// Runs `f` over `rec`.
+/// Closed loop: the sum of the corrections returned so far, propagated like the error they
+/// removed (`s ← Φ s`, `s += correction`), and a buffer.
+struct Applied(Option<DVector<f64>>, DVector<f64>);
+
+impl Applied {
+    fn propagate(&mut self, phi: &[f64]) {
+        if let Some(s) = self.0.as_mut() {
+            let n = s.len();
+            for i in 0..n {
+                self.1[i] = phi[i * n..(i + 1) * n].iter().zip(s.iter()).map(|(a, b)| a * b).sum();
+            }
+            std::mem::swap(s, &mut self.1);
+        }
+    }
+}
+
+/// Runs `f` over `rec`. The measurements of a record are residuals of the navigation solution
+/// without feedback (it is computed before the run); in closed loop each is taken relative to
+/// the corrected navigator, `z − H s` with `s` the propagated sum of the corrections returned so
+/// far, so `corrections` are what a closed-loop navigator would have been given (their
+/// propagated sum equals the open-loop estimate, tested).
 pub fn run(f: &mut KalmanFilter, rec: &Record) -> Result<RunOutput> {
     check_record(f, rec)?;
     let n = f.n();
@@ -116,13 +136,17 @@ pub fn run(f: &mut KalmanFilter, rec: &Record) -> Result<RunOutput> {
     let mut q_sum = DMatrix::<f64>::zeros(n, n);
     let mut q_eff = DMatrix::<f64>::zeros(n, n);
     let mut pending = 0usize;
+    let mut fed = Applied((f.options().feedback == Feedback::Closed).then(|| DVector::zeros(n)), DVector::zeros(n));
     let mut scratch = super::Scratch::new(n);
     for k in 0..=rec.t.len() {
         if k > 0 {
             let (phi, q) = (&rec.phi[(k - 1) * nn..k * nn], q_at(k - 1));
             let t = rec.t[k - 1];
             match rec.accumulation {
-                Accumulation::None => f.predict_unchecked(t, phi, q),
+                Accumulation::None => {
+                    f.predict_unchecked(t, phi, q);
+                    fed.propagate(phi);
+                }
                 Accumulation::Simpson => {
                     if pending == 0 {
                         let target = rec.measurements.get(mi).map_or(rec.t.len(), |m| m.epoch);
@@ -138,6 +162,7 @@ pub fn run(f: &mut KalmanFilter, rec: &Record) -> Result<RunOutput> {
                     if k == target_k {
                         if pending == 1 {
                             f.predict_unchecked(t, phi, q);
+                            fed.propagate(phi);
                         } else {
                             // (Φ_2 Φ_1)ᵀ = Φ_1ᵀ Φ_2ᵀ
                             acc1_t.mul_to(&acc2_t, &mut acc_t);
@@ -151,6 +176,7 @@ pub fn run(f: &mut KalmanFilter, rec: &Record) -> Result<RunOutput> {
                             q_eff /= 6.0;
                             let phi_acc = acc_t.as_slice().to_vec();
                             f.predict_unchecked(t, &phi_acc, q_eff.as_slice()); // symmetric: either layout
+                            fed.propagate(&phi_acc);
                         }
                         acc1_t.fill_with_identity();
                         acc2_t.fill_with_identity();
@@ -166,8 +192,12 @@ pub fn run(f: &mut KalmanFilter, rec: &Record) -> Result<RunOutput> {
             let m = &rec.measurements[mi];
             let t = if k == 0 { f.t() } else { rec.t[k - 1] };
             let dim = m.z.len();
-            let z = DVector::from_column_slice(m.z);
             let h = DMatrix::from_row_slice(dim, n, m.h);
+            // closed loop: the residual of the corrected navigator
+            let z = match &fed.0 {
+                Some(s) => DVector::from_column_slice(m.z) - &h * s,
+                None => DVector::from_column_slice(m.z),
+            };
             let o = if rec.sequential {
                 let rd: Vec<f64> = (0..dim).map(|i| m.r[i * dim + i]).collect();
                 f.update_sequential(t, &z, &h, &rd, m.label)?
@@ -176,7 +206,10 @@ pub fn run(f: &mut KalmanFilter, rec: &Record) -> Result<RunOutput> {
                 f.update(t, &z, &h, &r, m.label)?
             };
             if let Some(c) = o.correction {
-                corr += c;
+                corr += &c;
+                if let Some(s) = fed.0.as_mut() {
+                    *s += c;
+                }
             }
             applied = true;
             mi += 1;
