@@ -20,7 +20,8 @@ row-major NumPy arrays, float64.
 - :class:`UdFilter` -- Bierman/Thornton UD filter for badly conditioned problems.
 - measurement models: :func:`position_measurement`, :func:`velocity_measurement`,
   :func:`attitude_measurement`, :func:`zupt_measurement`, :func:`heading_measurement`,
-  :func:`height_measurement`.
+  :func:`height_measurement`; each returns a :class:`Measurement` ``(z, H, R)``, so
+  ``kf.update(*position_measurement(nav, lla, sigma, n_states=kf.n), t=t)`` applies it.
 """
 
 from __future__ import annotations

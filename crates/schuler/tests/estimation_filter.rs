@@ -653,6 +653,9 @@ fn position_fix_estimates_the_error_with_the_right_sign() {
     for i in 0..3 {
         assert!((f.x()[i] - x_err[i]).abs() < 1e-4, "{}", f.x());
     }
+    let mut g = KalmanFilter::new(0.0, DVector::zeros(9), DMatrix::identity(9, 9) * 100.0, opts()).unwrap();
+    g.update_model(0.0, &fix, &est).unwrap();
+    assert_eq!(g.x(), f.x());
 }
 
 // ---------------------------------------------------------------- kernel timing (not a test)

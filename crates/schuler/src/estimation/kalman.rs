@@ -41,7 +41,8 @@ pub use propagate::{accumulate_transition, propagate_covariance, to_row_major, S
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 
 use crate::error::{check_finite, Error, Result};
-use crate::estimation::measurement::Measurement;
+use crate::estimation::measurement::{Measurement, MeasurementModel};
+use crate::strapdown::NavState;
 use crate::estimation::rts::Epoch;
 
 /// Closed loop (feedback after each update) or open loop.
@@ -459,6 +460,13 @@ impl KalmanFilter {
     /// Update from a measurement model's `(residual, H, R)` ([`Measurement`]).
     pub fn update_measurement(&mut self, t: f64, m: &Measurement) -> Result<UpdateOutcome> {
         self.update(t, &m.z, &m.h, &m.r, m.label)
+    }
+
+    /// Update from a measurement model evaluated at the navigation state `nav` (the
+    /// estimate the residual refers to).
+    pub fn update_model(&mut self, t: f64, model: &dyn MeasurementModel, nav: &NavState) -> Result<UpdateOutcome> {
+        let m = model.evaluate(nav, self.n())?;
+        self.update_measurement(t, &m)
     }
 
     fn finish_update(&mut self, nis: f64, threshold: Option<f64>) -> UpdateOutcome {
