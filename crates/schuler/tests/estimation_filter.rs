@@ -730,5 +730,32 @@ fn time_covariance_kernels() {
     }
     let fixed = t0.elapsed().as_secs_f64() / reps as f64;
     assert!(sp.iter().all(|v| v.is_finite()));
+    // the error model of `estimation::error_model` (21 states), Φ from `discretize::transition`
+    use schuler::estimation::discretize::transition;
+    use schuler::estimation::error_model::{ErrorModel, NominalState};
+    use schuler::estimation::state::{BiasModel, BlockKind, StateLayout};
+    let layout = StateLayout::nav()
+        .with(BlockKind::GyroBias(BiasModel::RandomWalk))
+        .and_then(|l| l.with(BlockKind::AccelBias(BiasModel::RandomWalk)))
+        .and_then(|l| l.with(BlockKind::GyroScale))
+        .and_then(|l| l.with(BlockKind::AccelScale))
+        .unwrap();
+    let model = ErrorModel::new(layout, schuler::strapdown::VerticalChannel::Free, 0.7, 100.0).unwrap();
+    let nom = NominalState {
+        lat: 0.7,
+        alt: 100.0,
+        v_n: Vector3::new(50.0, 20.0, 0.0),
+        c_nb: dcm_from_euler(&Euler { roll: 0.1, pitch: 0.05, yaw: 1.0 }),
+        f_b: Vector3::new(0.3, 0.2, -9.8),
+        w_b: Vector3::new(1e-3, 2e-3, 1e-2),
+    };
+    let phi_em = transition(&model.f(&nom).unwrap(), 0.01).unwrap();
+    let nnz_em = phi_em.iter().filter(|&&v| v != 0.0).count();
+    let em_rm = to_row_major(&phi_em);
+    let mut pe = p0.clone();
+    propagate_covariance(&mut pe, &em_rm, &q_rm, &mut s);
+    assert!(rel(&pe, &(&phi_em * &p0 * phi_em.transpose() + &q)) < 1e-13);
+    let em = time(&em_rm, &mut s);
+    println!("error_model Φ (21 states, moving): non-zeros {nnz_em}/441, sparse kernel {:.2} us", em * 1e6);
     println!("Phi non-zeros {nnz}/441; per predict: sparse kernel {:.2} us, dense DMatrix {:.2} us, SMatrix<21,21> {:.2} us", sparse * 1e6, dense * 1e6, fixed * 1e6);
 }

@@ -8,7 +8,8 @@
 //! dense nalgebra products. Both give the same numbers up to summation order (tested), and
 //! skipping exact zeros is exact for any Φ. Measured per 21-state prediction
 //! (`time_covariance_kernels` in `tests/estimation_filter.rs`): sparse 1.8–2.1 µs, dense
-//! `DMatrix` 3.1 µs, `SMatrix<f64, 21, 21>` 2.8 µs, so no const-generic path was added.
+//! `DMatrix` 3.1 µs, `SMatrix<f64, 21, 21>` 2.8 µs, so no const-generic path was added; the
+//! transition of `error_model`'s 21-state F (193 non-zeros) takes 2.2 µs.
 
 use nalgebra::DMatrix;
 
