@@ -9,45 +9,8 @@ use pyo3::types::PyDict;
 use schuler::estimation::covariance::{analyze, Options};
 use schuler::imu::ImuSpec;
 use schuler::strapdown::VerticalChannel;
-use schuler::trajectory::{Oscillation, Segment, Start, Trajectory};
 
 use crate::convert::{slice1, slice2, to_py_err};
-
-// The array layout of `schuler.trajectory.Trajectory._arrays` (the same decoding as
-// `trajectory.rs`, kept private there).
-fn trajectory(start: &[f64], segments: &[f64], oscillations: &[f64]) -> PyResult<Trajectory> {
-    if start.len() != 10 {
-        return Err(PyValueError::new_err(format!("`start` must have shape (10,), got ({},)", start.len())));
-    }
-    let s = Start {
-        t0: start[0],
-        lat: start[1],
-        lon: start[2],
-        alt: start[3],
-        speed: start[4],
-        heading: start[5],
-        flight_path: start[6],
-        roll_offset: start[7],
-        pitch_offset: start[8],
-        yaw_offset: start[9],
-    };
-    let segs: Vec<Segment> = segments
-        .chunks_exact(5)
-        .map(|r| Segment { duration: r[0], transition: r[1], accel: r[2], turn_rate: r[3], flight_path: r[4] })
-        .collect();
-    let mut osc = Vec::new();
-    for (k, r) in oscillations.chunks_exact(5).enumerate() {
-        let axis = r[1] as usize;
-        let (amplitude, freq_hz, phase) = (r[2], r[3], r[4]);
-        osc.push(match r[0] as i64 {
-            0 => Oscillation::Euler { axis, amplitude, freq_hz, phase },
-            1 => Oscillation::Coning { half_angle: amplitude, freq_hz, phase },
-            2 => Oscillation::Linear { axis, amplitude, freq_hz, phase },
-            _ => return Err(PyValueError::new_err(format!("`oscillations` row {k}: unknown kind {}", r[0]))),
-        });
-    }
-    Trajectory::new(s, &segs, &osc).map_err(to_py_err)
-}
 
 fn get<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Option<Bound<'py, PyAny>>> {
     d.get_item(key)
@@ -116,7 +79,7 @@ fn _covariance_analyze<'py>(
     altimeter_tau: Option<f64>,
     p0: Option<PyReadonlyArray2<'py, f64>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let tr = trajectory(slice1("start", &start)?, slice2("segments", &segments, 5)?, slice2("oscillations", &oscillations, 5)?)?;
+    let tr = crate::trajectory::build(slice1("start", &start)?, slice2("segments", &segments, 5)?, slice2("oscillations", &oscillations, 5)?, None)?;
     let s = spec_noise(spec)?;
     let p0 = match p0 {
         None => None,

@@ -13,7 +13,9 @@ use schuler::trajectory::{generate_with, EcefTrajectory, GenOptions, Generator, 
 
 use crate::convert::{rows_to_py, slice1, slice2, to_py_err, vec_to_py};
 
-fn build(start: &[f64], segments: &[f64], oscillations: &[f64], earth_rate: Option<f64>) -> PyResult<Trajectory> {
+/// The analytic trajectory of the array layout of `schuler.trajectory.Trajectory._arrays`
+/// (also used by the covariance binding).
+pub(crate) fn build(start: &[f64], segments: &[f64], oscillations: &[f64], earth_rate: Option<f64>) -> PyResult<Trajectory> {
     if start.len() != 10 {
         return Err(PyValueError::new_err(format!(
             "`start` must have shape (10,) [t0, lat, lon, alt, speed, heading, flight_path, roll_offset, pitch_offset, yaw_offset], got ({},)",
