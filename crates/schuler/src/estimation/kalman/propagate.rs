@@ -73,8 +73,11 @@ impl Scratch {
 /// `dst[:, i] = Σ_k Φ_ik · src[:, k]` over the non-zeros (grouped by row i, as collected):
 /// column by column in blocks of 8 rows held in registers, so each multiply-add loads one
 /// value and nothing is stored until the block is done (twice as fast as column axpys).
+/// With `UPPER` (a symmetric result) column i is formed only in rows `0..=i` (rounded up to
+/// the block) and the rest is filled by [`mirror_upper`]: half the multiply-adds. `UPPER` is a
+/// constant, so each use compiles to its own loop.
 #[inline(always)]
-fn combine_columns(nz: &[(usize, usize, f64)], src: &[f64], dst: &mut [f64], n: usize) {
+fn combine<const UPPER: bool>(nz: &[(usize, usize, f64)], src: &[f64], dst: &mut [f64], n: usize) {
     dst.fill(0.0);
     let mut start = 0;
     while start < nz.len() {
@@ -85,47 +88,7 @@ fn combine_columns(nz: &[(usize, usize, f64)], src: &[f64], dst: &mut [f64], n: 
         }
         let row = &nz[start..end];
         let out = &mut dst[i * n..(i + 1) * n];
-        let mut base = 0;
-        while base + 8 <= n {
-            let mut acc = [0.0f64; 8];
-            for &(_, k, a) in row {
-                let s: &[f64; 8] = src[k * n + base..k * n + base + 8].try_into().expect("8 values");
-                for t in 0..8 {
-                    acc[t] += a * s[t];
-                }
-            }
-            out[base..base + 8].copy_from_slice(&acc);
-            base += 8;
-        }
-        if base < n {
-            let w = n - base;
-            let mut acc = [0.0f64; 8];
-            for &(_, k, a) in row {
-                for (t, s) in src[k * n + base..k * n + n].iter().enumerate() {
-                    acc[t] += a * s;
-                }
-            }
-            out[base..].copy_from_slice(&acc[..w]);
-        }
-        start = end;
-    }
-}
-
-/// [`combine_columns`] for a symmetric result: column i only in rows `0..=i` (rounded up to
-/// the block), the rest filled by [`mirror_upper`]. Half the multiply-adds.
-#[inline(always)]
-fn combine_columns_upper(nz: &[(usize, usize, f64)], src: &[f64], dst: &mut [f64], n: usize) {
-    dst.fill(0.0);
-    let mut start = 0;
-    while start < nz.len() {
-        let i = nz[start].0;
-        let mut end = start + 1;
-        while end < nz.len() && nz[end].0 == i {
-            end += 1;
-        }
-        let row = &nz[start..end];
-        let out = &mut dst[i * n..(i + 1) * n];
-        let rows = i + 1;
+        let rows = if UPPER { i + 1 } else { n };
         let mut base = 0;
         while base < rows && base + 8 <= n {
             let mut acc = [0.0f64; 8];
@@ -174,11 +137,11 @@ fn propagate_body(p: &mut DMatrix<f64>, phi: &[f64], q: &[f64], s: &mut Scratch)
     let n = p.nrows();
     if s.sparse(phi, n) {
         // Mt = (Φ P)ᵀ: column i of Mt is row i of Φ P = Σ_k Φ_ik P[k, :] = Σ_k Φ_ik P[:, k] (P symmetric)
-        combine_columns(&s.nz, p.as_slice(), s.mt.as_mut_slice(), n);
+        combine::<false>(&s.nz, p.as_slice(), s.mt.as_mut_slice(), n);
         s.mt.transpose_to(&mut s.m);
         // R = M Φᵀ is symmetric, so column i of R = row i of R = Σ_k Φ_ik M[:, k]
         // only the upper triangle (rows ≤ column), the lower one mirrored with q added
-        combine_columns_upper(&s.nz, s.m.as_slice(), p.as_mut_slice(), n);
+        combine::<true>(&s.nz, s.m.as_slice(), p.as_mut_slice(), n);
         let ps = p.as_mut_slice();
         for j in 0..n {
             for i in 0..j {
@@ -230,7 +193,7 @@ fn accumulate_avx(acc_t: &mut DMatrix<f64>, phi: &[f64], s: &mut Scratch) {
 fn accumulate_body(acc_t: &mut DMatrix<f64>, phi: &[f64], s: &mut Scratch) {
     let n = acc_t.nrows();
     if s.sparse(phi, n) {
-        combine_columns(&s.nz, acc_t.as_slice(), s.mt.as_mut_slice(), n);
+        combine::<false>(&s.nz, acc_t.as_slice(), s.mt.as_mut_slice(), n);
         std::mem::swap(acc_t, &mut s.mt);
     } else {
         s.phi.copy_from_slice(phi);
