@@ -180,9 +180,9 @@ impl ImuNoise {
         let sq = |x: [f64; 3]| x.map(|v| v * v);
         let gm = |s: &SensorNoise| {
             let mut q = [0.0; 3];
-            for i in 0..3 {
+            for (i, qi) in q.iter_mut().enumerate() {
                 if s.markov_tau[i] > 0.0 {
-                    q[i] = 2.0 * s.markov_sigma[i].powi(2) / s.markov_tau[i];
+                    *qi = 2.0 * s.markov_sigma[i].powi(2) / s.markov_tau[i];
                 }
             }
             q
@@ -294,7 +294,7 @@ pub fn propagate(traj: &Trajectory, model: &ErrorModel, noise: &ProcessNoise, p0
         return Err(Error::Shape { arg: "p0", expected: format!("shape {n}×{n} (the state layout)"), got: format!("{}×{}", p0.nrows(), p0.ncols()) });
     }
     crate::error::check_finite("p0", p0.as_slice())?;
-    if opts.skip == 0 || opts.output_every == 0 || opts.output_every % opts.skip != 0 {
+    if opts.skip == 0 || opts.output_every == 0 || !opts.output_every.is_multiple_of(opts.skip) {
         return Err(Error::OutOfRange {
             arg: "skip",
             message: format!("skip ({}) must be >= 1 and divide output_every ({} epochs)", opts.skip, opts.output_every),
