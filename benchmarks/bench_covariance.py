@@ -3,8 +3,8 @@ the speed of `schuler.covariance.analyze` (issue 9 §4, §5).
 
     python benchmarks/bench_covariance.py [--runs 200] [--hours 1]
 
-For each (preset, trajectory): `--runs` runs of the IMU simulator + strapdown navigator from
-the true initial state (altimeter loop tau = 100 s on the truth height), the sample sigma of the
+For each (preset, trajectory): `--runs` runs of `schuler.performance.monte_carlo` (IMU simulator +
+strapdown navigator from the true initial state, altimeter loop tau = 100 s on the truth height), the sample sigma of the
 north and east position error and of the heading error at 15/30/45/60 min divided by
 `analyze`'s, and the horizontal NEES per run (its 95 % band for the run count in brackets).
 A ratio near 1 (within 15 %) is agreement. The MEMS case over 1 h shows where the linear model
@@ -23,30 +23,20 @@ import time
 import numpy as np
 from scipy.stats import chi2  # type: ignore[import-untyped]
 
-from schuler import imu, strapdown
 from schuler import trajectory as tr
-from schuler.attitude import quat_conjugate, quat_multiply, rotvec_from_quat
 from schuler.covariance import analyze
-from schuler.performance import _truth, default_trajectories, horizontal_errors
+from schuler.performance import default_trajectories, monte_carlo
 
 CASES = [("table3.2-medium", "stationary"), ("table3.2-medium", "figure-8"), ("tactical-fog", "stationary"), ("industrial-mems", "stationary")]
 
 
 def case(preset: str, name: str, runs: int, duration: float, marks: tuple[int, ...] = (15, 30, 45, 60)) -> None:
     mt = default_trajectories()[name]
-    every = int(10 * mt.rate_hz) if marks[0] >= 5 else int(mt.rate_hz)
-    d = _truth(mt.trajectory, mt.rate_hz, duration)
-    k = slice(0, None, every)
-    t0 = time.perf_counter()
-    pos, head = [], []
-    for seed in range(runs):
-        out = imu.simulate(d.theta_b, d.dv_b, d.dt, model=preset, seed=seed)
-        sol = strapdown.integrate(d.dt, out.gyro, out.accel, lat=float(d.lat[0]), lon=float(d.lon[0]), alt=float(d.alt[0]),
-                                  v_n=d.v_n[0], q_nb=d.q_nb[0], altimeter=d.alt[1:], altimeter_tau=100.0, output_every=every)  # fmt: skip
-        pos.append(horizontal_errors(sol.lat, sol.lon, sol.alt, d.lat[k], d.lon[k], d.alt[k]))
-        head.append(rotvec_from_quat(quat_multiply(d.q_nb[k], quat_conjugate(sol.q_nb)))[:, 2])
-    mc_s = time.perf_counter() - t0
-    p, h = np.stack(pos), np.stack(head)
+    step = 10.0 if marks[0] >= 5 else 1.0  # output interval, s
+    every = int(step * mt.rate_hz)
+    mc = monte_carlo(mt, model=preset, runs=runs, duration=duration, output_interval=step)
+    mc_s = mc.wall_s
+    p, h = mc.errors_ne, mc.heading_errors
     res = analyze(mt.trajectory, imu=preset, rate_hz=mt.rate_hz, duration=duration, output_every_s=every / mt.rate_hz, altimeter_tau=100.0)
     lo, hi = (x / runs for x in chi2.ppf([0.025, 0.975], 2 * runs))
     print(f"\n{preset} on {name} ({mt.rate_hz:g} Hz), {runs} runs of {duration / 3600:g} h, Monte Carlo {mc_s:.1f} s")

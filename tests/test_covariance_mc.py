@@ -1,7 +1,7 @@
 """Covariance analysis against Monte Carlo (issue 9 §4, the reduced form; the full one is
 benchmarks/bench_covariance.py): 200 runs of the IMU simulator + strapdown navigator from the
-true initial state (schuler.imu.simulate, schuler.strapdown.integrate with the altimeter loop
-fed the truth height, as schuler.performance.monte_carlo runs them) give sample sigmas of the
+true initial state (schuler.performance.monte_carlo: schuler.imu.simulate, then
+schuler.strapdown.integrate with the altimeter loop, tau = 100 s, fed the truth height) give sample sigmas of the
 north and east position error and of the heading error within 15 % of
 `schuler.covariance.analyze(..., altimeter_tau=100)` at 15 and 30 min, and a horizontal NEES
 inside its 95 % chi-squared band.
@@ -17,27 +17,16 @@ import numpy as np
 import pytest
 from scipy.stats import chi2  # type: ignore[import-untyped]
 
-from schuler import imu, strapdown
-from schuler.attitude import quat_conjugate, quat_multiply, rotvec_from_quat
 from schuler.covariance import analyze
-from schuler.performance import _truth, default_trajectories, horizontal_errors
+from schuler.performance import default_trajectories, monte_carlo
 
 RUNS, DURATION = 200, 1800.0
 
 
 def _monte_carlo(preset: str, name: str) -> tuple[np.ndarray, np.ndarray, float, int]:
     mt = default_trajectories()[name]
-    every = int(10 * mt.rate_hz)  # a row every 10 s
-    d = _truth(mt.trajectory, mt.rate_hz, DURATION)
-    k = slice(0, None, every)
-    pos, head = [], []
-    for seed in range(RUNS):
-        out = imu.simulate(d.theta_b, d.dv_b, d.dt, model=preset, seed=seed)
-        sol = strapdown.integrate(d.dt, out.gyro, out.accel, lat=float(d.lat[0]), lon=float(d.lon[0]), alt=float(d.alt[0]),
-                                  v_n=d.v_n[0], q_nb=d.q_nb[0], altimeter=d.alt[1:], altimeter_tau=100.0, output_every=every)  # fmt: skip
-        pos.append(horizontal_errors(sol.lat, sol.lon, sol.alt, d.lat[k], d.lon[k], d.alt[k]))
-        head.append(rotvec_from_quat(quat_multiply(d.q_nb[k], quat_conjugate(sol.q_nb)))[:, 2])
-    return np.stack(pos), np.stack(head), mt.rate_hz, every
+    mc = monte_carlo(mt, model=preset, runs=RUNS, duration=DURATION, output_interval=10.0)  # a row every 10 s
+    return mc.errors_ne, mc.heading_errors, mt.rate_hz, int(10 * mt.rate_hz)
 
 
 @pytest.mark.parametrize(("preset", "name"), [("table3.2-medium", "stationary"), ("table3.2-medium", "figure-8"), ("tactical-fog", "stationary")])

@@ -260,9 +260,10 @@ class MonteCarloResult:
     """Monte Carlo of one IMU model on one trajectory.
 
     ``t`` (m,) s; ``radii`` (runs, m) horizontal error radius of each run, m; ``errors_ne``
-    (runs, m, 2) [north, east] m; ``cep`` (m,) CEP(t) across runs, m; ``fit`` the CEP rate
-    (through the origin); ``fit_offset`` the same with an offset; ``grade`` of ``fit``;
-    ``seeds``; ``wall_s`` wall time, s."""
+    (runs, m, 2) [north, east] m (estimated minus true); ``heading_errors`` (runs, m) rad, the
+    heading component of φ with ``c_nb_true = exp([φ×]) c_nb_est``; ``cep`` (m,) CEP(t) across
+    runs, m; ``fit`` the CEP rate (through the origin); ``fit_offset`` the same with an offset;
+    ``grade`` of ``fit``; ``seeds``; ``wall_s`` wall time, s."""
 
     trajectory: str
     model: str
@@ -278,6 +279,7 @@ class MonteCarloResult:
     seeds: list[int]
     wall_s: float
     truth_track: dict[str, FloatArray] = field(default_factory=dict)
+    heading_errors: FloatArray = field(default_factory=lambda: np.empty((0, 0)))
 
 
 _TRUTH_CACHE: dict[tuple[Any, float, float], Any] = {}
@@ -296,16 +298,20 @@ def _truth(traj: Any, rate_hz: float, duration: float) -> Any:
 
 
 def _one_run(traj: Any, rate_hz: float, duration: float, model: Any, seed: int, every: int) -> FloatArray:
-    """One free-inertial run: simulated IMU → strapdown (altimeter = truth height) → [north,
-    east] errors (m_out, 2) at every ``every``-th boundary."""
+    """One free-inertial run: simulated IMU → strapdown (altimeter = truth height) → [north
+    (m), east (m), heading (rad)] errors (m_out, 3) at every ``every``-th boundary (estimated
+    minus true; heading: the down component of φ, ``q_true = exp(φ) ⊗ q_est``)."""
     from schuler import imu, strapdown
+    from schuler.attitude import quat_conjugate, quat_multiply, rotvec_from_quat
 
     d = _truth(traj, rate_hz, duration)
     out = imu.simulate(d.theta_b, d.dv_b, d.dt, model=model, seed=seed)
     sol = strapdown.integrate(d.dt, out.gyro, out.accel, lat=float(d.lat[0]), lon=float(d.lon[0]), alt=float(d.alt[0]),
                               v_n=d.v_n[0], q_nb=d.q_nb[0], altimeter=d.alt[1:], output_every=every)  # fmt: skip
     k = slice(0, None, every)
-    return horizontal_errors(sol.lat, sol.lon, sol.alt, d.lat[k], d.lon[k], d.alt[k])
+    ne = horizontal_errors(sol.lat, sol.lon, sol.alt, d.lat[k], d.lon[k], d.alt[k])
+    heading = np.asarray(rotvec_from_quat(quat_multiply(d.q_nb[k], quat_conjugate(sol.q_nb))))[:, 2]
+    return np.column_stack([ne, heading])
 
 
 def _executor(scheduler: str | Executor | Any, workers: int | None) -> tuple[Any, bool]:
@@ -401,7 +407,8 @@ def monte_carlo(
     finally:
         if owned:
             ex.shutdown()
-    errors = np.stack(rows)
+    stacked = np.stack(rows)
+    errors, heading = np.ascontiguousarray(stacked[..., :2]), np.ascontiguousarray(stacked[..., 2])
     radii = np.ascontiguousarray(np.hypot(errors[..., 0], errors[..., 1]))
     t = np.arange(errors.shape[1], dtype=np.float64) * output_interval
     c = cep_over_time(radii)
@@ -409,7 +416,7 @@ def monte_carlo(
     return MonteCarloResult(
         trajectory=trajectory.name, model=label, rate_hz=trajectory.rate_hz, duration=float(duration), t=t, radii=radii,
         errors_ne=errors, cep=c, fit=fit, fit_offset=cep_rate(t, c, fit="offset"), grade=grade(max(fit.rate_m_s, 0.0)),
-        seeds=seed_list, wall_s=time.perf_counter() - t_start,
+        seeds=seed_list, wall_s=time.perf_counter() - t_start, heading_errors=heading,
     )  # fmt: skip
 
 
