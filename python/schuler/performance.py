@@ -114,40 +114,14 @@ def cep_gaussian(errors_ne: ArrayLike) -> GaussianCep:
 def cep_normal(sigma_major: ArrayLike, sigma_minor: ArrayLike) -> Any:
     """Exact CEP (m) of zero-mean 2-D normal distributions with principal standard deviations
     ``sigma_major`` ≥ ``sigma_minor`` ≥ 0 (m, arrays broadcast): the radius r with
-    P(|e| ≤ r) = 1/2.
-
-    With e = (σ₁ x, σ₂ y), x and y independent standard normal and ``x = (r/σ₁) sin u``:
-    ``P = (r/σ₁) ∫_{−π/2}^{π/2} φ(r sin u / σ₁) erf(r cos u / (√2 σ₂)) cos u du`` (the
-    substitution removes the endpoint singularity), by 96-point Gauss–Legendre, solved for
-    P = 1/2 by bisection on all entries at once (to 1e-12 relative). Limits: σ₂ = σ₁ = σ gives
-    ``σ √(2 ln 2)`` (:func:`cep_isotropic`), σ₂ = 0 gives ``σ₁ Φ⁻¹(3/4) = 0.6744897 σ₁``. The
-    0.5887 (σ₁ + σ₂) rule is within 2.1 % of this for σ₂/σ₁ ≥ 0.2 and 12.7 % low at σ₂ = 0.
-    Returns a float for scalar input, else an array of the broadcast shape."""
-    from scipy.special import erf  # type: ignore[import-untyped]
-
-    s1 = np.asarray(sigma_major, dtype=np.float64)
-    s2 = np.asarray(sigma_minor, dtype=np.float64)
-    s1, s2 = np.broadcast_arrays(s1, s2)
-    if not (np.all(np.isfinite(s1)) and np.all(np.isfinite(s2))) or np.any(s2 < 0) or np.any(s1 < s2):
-        raise ValueError("need sigma_major >= sigma_minor >= 0 (finite, m)")
-    # CEP = sigma_major * c(q), q = sigma_minor / sigma_major: solve for c on the unit major axis.
-    with np.errstate(divide="ignore", invalid="ignore"):
-        q = np.where(s1 > 0, s2 / np.where(s1 > 0, s1, 1.0), 1.0).reshape(-1, 1)
-    u, w = np.polynomial.legendre.leggauss(96)
-    u, w = u * (math.pi / 2), w * (math.pi / 2)
-    su, cu = np.sin(u), np.cos(u)
-
-    def prob(r: Any) -> Any:
-        with np.errstate(divide="ignore"):
-            arg = np.where(q > 0, r * cu / (math.sqrt(2.0) * np.where(q > 0, q, 1.0)), np.inf)
-        return r[:, 0] * np.sum(w * np.exp(-0.5 * (r * su) ** 2) / math.sqrt(2 * math.pi) * erf(arg) * cu, axis=1)
-
-    lo, hi = np.zeros(q.shape[0]), 2.0 + 2.0 * q[:, 0]  # P(hi) > 1/2 (hi >= 2 > 0.6745)
-    for _ in range(60):  # 2^-60 of the bracket: below 1e-12 relative
-        mid = 0.5 * (lo + hi)
-        below = prob(mid[:, None]) < 0.5
-        lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
-    out = (s1.reshape(-1) * 0.5 * (lo + hi)).reshape(s1.shape)
+    P(|e| ≤ r) = 1/2, solved in the core (``schuler::performance::cep_normal``) on the
+    Craig-type form ``P(r) = 1 − (1/2π) ∫ exp(−r² / (2σ₁² (cos²φ + q² sin²φ))) dφ``,
+    q = σ₂/σ₁, to 1e-13 relative. Limits: σ₂ = σ₁ = σ gives ``σ √(2 ln 2)``
+    (:func:`cep_isotropic`), σ₂ = 0 gives ``σ₁ Φ⁻¹(3/4) = 0.6744897 σ₁``; the 0.5887 (σ₁ + σ₂)
+    rule is within 2.1 % of this for σ₂/σ₁ ≥ 0.2 and 12.7 % low at σ₂ = 0. Returns a float
+    for scalar input, else an array of the broadcast shape."""
+    s1, s2 = np.broadcast_arrays(as_array("sigma_major", sigma_major), as_array("sigma_minor", sigma_minor))
+    out = _core.performance_cep_normal(np.ascontiguousarray(s1.reshape(-1)), np.ascontiguousarray(s2.reshape(-1))).reshape(s1.shape)
     return float(out) if out.ndim == 0 else out
 
 

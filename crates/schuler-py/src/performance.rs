@@ -49,6 +49,23 @@ fn performance_cep_isotropic(sigma: f64) -> PyResult<f64> {
     perf::cep_isotropic(sigma).map_err(to_py_err)
 }
 
+/// Exact CEP (n,) m of 2-D normals with principal sigmas (n,) m, sigma_major >= sigma_minor >= 0.
+#[pyfunction]
+fn performance_cep_normal<'py>(
+    py: Python<'py>,
+    sigma_major: PyReadonlyArray1<'py, f64>,
+    sigma_minor: PyReadonlyArray1<'py, f64>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let (a, b) = (slice1("sigma_major", &sigma_major)?, slice1("sigma_minor", &sigma_minor)?);
+    if a.len() != b.len() {
+        return Err(PyValueError::new_err(format!("`sigma_major` and `sigma_minor` must have the same length, got {} and {}", a.len(), b.len())));
+    }
+    let out = py
+        .detach(|| a.iter().zip(b).map(|(&s1, &s2)| perf::cep_normal(s1, s2)).collect::<schuler::Result<Vec<f64>>>())
+        .map_err(to_py_err)?;
+    Ok(vec_to_py(py, out))
+}
+
 /// Horizontal errors (n, 2) [north, east] m of lla (n, 3) against lla_true (n, 3) (rad, rad, m), WGS84.
 #[pyfunction]
 fn performance_horizontal_errors<'py>(
@@ -109,6 +126,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(performance_cep_over_time, m)?)?;
     m.add_function(wrap_pyfunction!(performance_cep_gaussian, m)?)?;
     m.add_function(wrap_pyfunction!(performance_cep_isotropic, m)?)?;
+    m.add_function(wrap_pyfunction!(performance_cep_normal, m)?)?;
     m.add_function(wrap_pyfunction!(performance_horizontal_errors, m)?)?;
     m.add_function(wrap_pyfunction!(performance_cep_rate, m)?)?;
     m.add_function(wrap_pyfunction!(performance_classify, m)?)?;

@@ -665,7 +665,7 @@ fn position_fix_estimates_the_error_with_the_right_sign() {
 /// nalgebra `SMatrix<f64, 21, 21>`. Run:
 /// `cargo test -p schuler --release --test estimation_filter -- --ignored --nocapture`.
 #[test]
-#[ignore]
+#[ignore = "a timing run that prints microseconds per prediction, not a test: run it by hand with --ignored --nocapture"]
 fn time_covariance_kernels() {
     use nalgebra::SMatrix;
     use schuler::estimation::kalman::{propagate_covariance, Scratch};

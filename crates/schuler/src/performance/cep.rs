@@ -96,6 +96,60 @@ pub fn cep_isotropic(sigma: f64) -> Result<f64> {
     Ok(CEP_ISOTROPIC_FACTOR * sigma)
 }
 
+/// Probability that a zero-mean 2-D normal with principal σ's `s1 ≥ s2` lies within radius `r`.
+///
+/// In polar coordinates `P(r) = (1/2π σ1σ2) ∫ (1 − exp(−r² a(θ)/2)) / a(θ) dθ`,
+/// `a = cos²θ/σ1² + sin²θ/σ2²`; the substitution `tan θ = q tan φ` (`q = σ2/σ1`) cancels the
+/// `1/a` weight and leaves the Craig-type form
+/// `P(r) = 1 − (1/2π) ∫₀^{2π} exp(−r² / (2σ1² (cos²φ + q² sin²φ))) dφ`
+/// (at q = 1 the Rayleigh `1 − exp(−r²/2σ²)`, at q = 0 Craig's `1 − 2Q(r/σ1)`). The integrand
+/// is smooth and periodic, so the midpoint rule over a quarter period (its symmetry) converges
+/// geometrically: 128 nodes reach 1e-15 for every q (tested against the limits).
+fn p_within(r: f64, s1: f64, q: f64) -> f64 {
+    const N: usize = 128;
+    let k = r * r / (2.0 * s1 * s1);
+    let mut sum = 0.0;
+    for j in 0..N {
+        let phi = (j as f64 + 0.5) * std::f64::consts::FRAC_PI_2 / N as f64;
+        let (sn, cs) = phi.sin_cos();
+        let d = cs * cs + q * q * sn * sn;
+        if d > 0.0 {
+            sum += (-k / d).exp();
+        }
+    }
+    1.0 - sum / N as f64
+}
+
+/// Exact CEP (m) of a zero-mean 2-D normal distribution with principal standard deviations
+/// `sigma_major ≥ sigma_minor ≥ 0` (m): the radius r with `P(|e| ≤ r) = 1/2` ([`p_within`]),
+/// by bisection to 1e-13 relative. Limits: `σ √(2 ln 2)` for a circle, `0.6744897 σ1` for a
+/// line (`Φ⁻¹(3/4)`); the 0.5887 (σ1 + σ2) rule of [`cep_gaussian`] is 12.7 % low at σ2 = 0.
+pub fn cep_normal(sigma_major: f64, sigma_minor: f64) -> Result<f64> {
+    check_finite("sigma_major", &[sigma_major])?;
+    check_finite("sigma_minor", &[sigma_minor])?;
+    if !(sigma_minor >= 0.0 && sigma_major >= sigma_minor) {
+        return Err(Error::OutOfRange {
+            arg: "sigma_minor",
+            message: format!("need sigma_major >= sigma_minor >= 0 m, got {sigma_major} and {sigma_minor}"),
+        });
+    }
+    if sigma_major == 0.0 {
+        return Ok(0.0);
+    }
+    let q = sigma_minor / sigma_major;
+    // CEP / σ1 lies in [Φ⁻¹(3/4), √(2 ln 2)] ⊂ [0.6, 1.2].
+    let (mut lo, mut hi) = (0.6 * sigma_major, 1.2 * sigma_major);
+    while hi - lo > 1e-13 * hi {
+        let mid = 0.5 * (lo + hi);
+        if p_within(mid, sigma_major, q) < 0.5 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok(0.5 * (lo + hi))
+}
+
 /// Gaussian approximation of the CEP of a set of 2-D errors.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GaussianCep {
@@ -180,6 +234,24 @@ pub fn horizontal_errors(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The exact normal CEP at its closed-form limits (circle: the Rayleigh median; line:
+    /// Φ⁻¹(3/4) σ, 0.6744897501960817) and between them, monotone in σ2.
+    #[test]
+    fn cep_normal_limits_and_monotone() {
+        let circle = cep_normal(2.0, 2.0).unwrap();
+        assert!((circle - 2.0 * (2.0 * std::f64::consts::LN_2).sqrt()).abs() < 1e-12, "{circle}");
+        let line = cep_normal(3.0, 0.0).unwrap();
+        assert!((line - 3.0 * 0.674_489_750_196_081_7).abs() < 1e-12, "{line}");
+        let mut prev = line / 3.0;
+        for k in 1..=20 {
+            let c = cep_normal(1.0, k as f64 / 20.0).unwrap();
+            assert!(c > prev, "not monotone at q = {}", k as f64 / 20.0);
+            prev = c;
+        }
+        assert!(cep_normal(1.0, 2.0).is_err() && cep_normal(f64::NAN, 0.0).is_err());
+        assert_eq!(cep_normal(0.0, 0.0).unwrap(), 0.0);
+    }
 
     #[test]
     fn isotropic_factor_is_the_rayleigh_median() {

@@ -16,7 +16,7 @@ pub mod grade;
 pub mod rate;
 
 pub use cep::{
-    cep, cep_gaussian, cep_isotropic, cep_over_time, horizontal_errors, GaussianCep,
+    cep, cep_gaussian, cep_isotropic, cep_normal, cep_over_time, horizontal_errors, GaussianCep,
     CEP_ISOTROPIC_FACTOR,
 };
 pub use grade::{classify_accel_bias, classify_cep_rate, classify_gyro_bias, Grade};
